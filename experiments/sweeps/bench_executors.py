@@ -2,7 +2,8 @@
 
 Runs the same sweep (``--trials`` trials of ``paper-obstacles``) into a fresh store per run
 and prints trials/s and the parallel efficiency ``T_serial / (workers * T_parallel)``, best
-of ``--repeat`` runs (the machine may be shared). ``--trial busy`` is a stand-in that burns
+of ``--repeat`` runs (the machine may be shared), and the median over the repeats of the
+Dask / pool ratio of two runs made back to back (less exposed to the machine's drift). ``--trial busy`` is a stand-in that burns
 about 40 ms of one core (:func:`mpcshare.sweep.testing.busy_trial`); ``--trial sleepy`` sleeps
 0.2 s and needs no CPU, so it measures the machinery alone even on a busy machine;
 ``--trial real`` runs the closed loop (set ``--t-max`` to bound each run). Starting the pool or
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -84,12 +86,16 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     sweep = _sweep(args.trial, args.trials, args.t_max)
     best: dict[str, tuple[float, float]] = {}
+    paired: list[float] = []
     with tempfile.TemporaryDirectory() as d:
         for _ in range(args.repeat):
+            this: dict[str, float] = {}
             for kind in ("serial", "pool", "dask"):
                 start, run = _time(kind, sweep, args.workers, Path(d))
+                this[kind] = run
                 old = best.get(kind, (float("inf"), float("inf")))
                 best[kind] = (min(old[0], start), min(old[1], run))
+            paired.append(this["dask"] / this["pool"])
     n = sweep.n_trials()
     print(f"{n} trials ({args.trial}), {args.workers} workers, best of {args.repeat}; "
           "efficiency = T_serial / (workers x T)")
@@ -100,7 +106,9 @@ def main(argv: list[str] | None = None) -> None:
             f"{ser / (args.workers * (start + run)):.0%} with start-up")
         print(f"  {kind:<7} start {start:5.2f} s  run {run:6.2f} s  {n / run:7.1f} trials/s{eff}")
     print(f"  dask / pool run time: {best['dask'][1] / best['pool'][1]:.2f}, with start-up: "
-          f"{sum(best['dask']) / sum(best['pool']):.2f}")
+          f"{sum(best['dask']) / sum(best['pool']):.2f}; median of the paired run-time "
+          f"ratios: {statistics.median(paired):.2f} "
+          f"({', '.join(f'{r:.2f}' for r in paired)})")
 
 if __name__ == "__main__":
     main()

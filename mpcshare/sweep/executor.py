@@ -209,9 +209,25 @@ def _shutdown_pool(pool: cf.ProcessPoolExecutor, abort: bool) -> None:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
+#: Dask settings for the workers of a LocalCluster that runs a sweep. A trial is pure Python
+#: and small numpy arrays in a worker's task thread, so whatever else wakes in the worker
+#: takes the GIL from it: the statistical profiler (every 10 ms), the event-loop health tick
+#: (20 ms), the memory monitor (100 ms) and the system monitor (500 ms). A sweep reads none of
+#: them (no dashboard), so they are turned off or slowed; measured on 2 workers with the real
+#: trial, Dask's run time went from 1.15x to 0.97x the process pool's (median of 5 pairs,
+#: README "Performance"). The memory monitor still acts, once a second.
+SWEEP_WORKER_CONFIG: dict[str, Any] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+}
+
+
 @contextlib.contextmanager
 def dask_executor(
-    address: str, workers: int | None = None, processes: bool = True, timeout: float = 15.0
+    address: str, workers: int | None = None, processes: bool = True, timeout: float = 15.0,
+    quiet_workers: bool = True,
 ) -> Iterator[tuple[cf.Executor, int]]:
     """A Dask distributed executor (``Client.get_executor()``), cleaned up on exit.
 
@@ -226,6 +242,10 @@ def dask_executor(
         LocalCluster workers as processes (True) or threads in this process (for tests).
     timeout : float
         How long to try to reach a scheduler, in [s].
+    quiet_workers : bool
+        Start a LocalCluster's workers with :data:`SWEEP_WORKER_CONFIG` (no profiler, slow
+        health checks); False keeps Dask's configuration. A running scheduler's workers
+        keep their own configuration either way.
 
     Yields
     ------
@@ -240,6 +260,7 @@ def dask_executor(
     try:
         import logging
 
+        import dask.config
         from distributed import Client, LocalCluster
     except ImportError:
         raise InputError("argument", "--dask",
@@ -249,8 +270,11 @@ def dask_executor(
     try:
         if address == "local":
             n = workers or os.cpu_count() or 1
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
-                                   dashboard_address=None, silence_logs=logging.ERROR)
+            # Each worker's nanny copies the configuration when it is created (and reuses it
+            # when it restarts a worker), so it is set only around the cluster's start.
+            with dask.config.set(SWEEP_WORKER_CONFIG if quiet_workers else {}):
+                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
+                                       dashboard_address=None, silence_logs=logging.ERROR)
             client = Client(cluster)
         else:
             try:

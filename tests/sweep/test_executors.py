@@ -180,3 +180,20 @@ def test_an_unreachable_scheduler_is_an_input_error():
             pass
     assert (exc.value.file, exc.value.key) == ("argument", "--dask")
     assert "cannot connect" in exc.value.message
+
+
+def test_a_local_cluster_starts_its_workers_quiet():
+    """The workers of ``--dask local`` run without the profiler and with slow health checks
+    (:data:`SWEEP_WORKER_CONFIG`, what brings Dask to the pool's speed), and the setting does
+    not leak into this process's Dask configuration."""
+    import dask.config
+    import distributed  # noqa: F401  (loads Dask's distributed defaults)
+
+    from mpcshare.sweep.executor import SWEEP_WORKER_CONFIG, dask_executor
+
+    before = {k: dask.config.get(k) for k in SWEEP_WORKER_CONFIG}
+    assert before["distributed.worker.profile.enabled"] is True  # Dask's default
+    with dask_executor("local", workers=1, processes=True) as (ex, _):
+        seen = {k: ex.submit(dask.config.get, k).result(timeout=30) for k in SWEEP_WORKER_CONFIG}
+    assert seen == SWEEP_WORKER_CONFIG
+    assert {k: dask.config.get(k) for k in SWEEP_WORKER_CONFIG} == before
