@@ -30,6 +30,7 @@ from mpcshare.deliberative import DeliberativeLayer
 from mpcshare.execution import ExecutionLayer, UnicycleState
 from mpcshare.human import HumanInput, HumanModel, HumanSource, arc_increment, joystick_to_command
 from mpcshare.safety.faults import FaultInjector
+from mpcshare.safety.protective import ProtectiveField
 from mpcshare.safety.supervisor import SafetySupervisor, limit_increment
 from mpcshare.scenario import Scenario
 from mpcshare.sequencer import Sequencer
@@ -46,7 +47,8 @@ class StepRecord:
     ``x, y, theta`` is the pose X(k) at the start of the step; the increments are those
     computed at that pose. ``jv, jw`` is the stick as the human gave it (before fault
     injection and the safety supervisor); ``fault`` names the faults the supervisor saw
-    this step ("" if none).
+    this step ("" if none); ``protective`` is True when the protective stop refused the
+    step's command and the platform braked instead (:mod:`mpcshare.safety.protective`).
     """
 
     k: int
@@ -82,6 +84,7 @@ class StepRecord:
     solve_us: float
     clearance: float
     fault: str
+    protective: bool = False
 
 
 TRACE_COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(StepRecord))
@@ -103,6 +106,7 @@ class RunResult:
     horizon: int
     fault: str | None = None
     inputs: list[HumanInput] = field(default_factory=list)
+    protective_stops: int | None = None
 
     def column(self, name: str) -> np.ndarray:
         """One trace column as an array."""
@@ -152,6 +156,16 @@ class Loop:
         self.execution = ExecutionLayer(sc.platform, sc.controller)
         self.injector = FaultInjector(sc.faults, self.T)
         self.supervisor = SafetySupervisor(sc.safety, self.T)
+        self.protective: ProtectiveField | None = None
+        if sc.safety.protective_stop:
+            pp = sc.platform
+            hl, hw = 0.5 * pp.length, 0.5 * pp.width
+            # Farthest a remembered point can be and still be touched within one period
+            # and a stop: the travel at top speed, the stop, the footprint's circumradius.
+            reach = (pp.v_max * self.T + pp.v_max ** 2 / (2.0 * pp.a_max) + math.hypot(hl, hw)
+                     + sc.safety.protective_margin + 1e-3)
+            self.protective = ProtectiveField(hl, hw, sc.safety.protective_margin,
+                                              sc.safety.protective_memory, reach)
         self.goal = np.asarray(sc.goal, dtype=float)
         self.reset()
 
@@ -164,6 +178,8 @@ class Loop:
         self.sequencer.reset()
         self.injector.reset()
         self.supervisor.reset()
+        if self.protective is not None:
+            self.protective.reset()
         self.fault: str | None = None
         x, y, th = sc.start
         self.state = UnicycleState(float(x), float(y), float(th), 0.0, 0.0)
@@ -191,6 +207,8 @@ class Loop:
         if self.mode == "anm":  # no human at the stick
             raw = HumanInput(t, 0.0, 0.0, True)
         verdict = self.supervisor.check(t, self.injector.human(t, raw), scan)
+        if self.protective is not None:  # what the laser saw, unless the scan was rejected
+            self.protective.observe(pose, scan.hit_points() if verdict.scan is scan else None)
         inp, scan = verdict.inp, verdict.scan
 
         # Human signal U_h(k): the joystick's (v, omega) along the exact arc over T.
@@ -215,10 +233,23 @@ class Loop:
 
         # Execution: the position controller drives the plant to X(k) + U(k), or, on a
         # fault that asks for it, the platform brakes to a stop within its limits.
+        # With the protective stop on, a command whose period and stop would come too close
+        # to what the laser has seen is refused, and the platform brakes instead.
+        refused = False
         if verdict.brake:
             out = self.execution.brake(self.state, self.T)
-        else:
+        elif self.protective is None:
             out = self.execution.step(self.state, pose + u, self.T)
+        else:
+            traj: list[tuple[float, float, float, float, float]] = []
+            out = self.execution.step(self.state, pose + u, self.T, traj)
+            period = np.array([r[:3] for r in traj[1::2]], dtype=float).reshape(-1, 3)
+            path = np.concatenate([period, out.state.pose[None, :],
+                                   self.execution.braking_path(out.state, self.T)])
+            if not self.protective.allows(pose, path):
+                refused = True
+                self.protective.stops += 1
+                out = self.execution.brake(self.state, self.T)
         fault = "+".join(f for f in (verdict.fault, "sequencer_fail" if seq_fail else "") if f)
 
         rec = StepRecord(
@@ -234,6 +265,7 @@ class Loop:
             solver_status=s.status, solve_us=s.solve_us,
             clearance=self._clearance(),
             fault=fault,
+            protective=refused,
         )
         self.state = out.state
         self.k += 1
@@ -295,6 +327,7 @@ class Loop:
             fallbacks=int(self.sequencer.fallbacks),
             backend=self.scenario.sequencer.backend, horizon=self.scenario.sequencer.horizon,
             fault=self.fault, inputs=list(self.inputs),
+            protective_stops=None if self.protective is None else self.protective.stops,
         )
 
 

@@ -89,6 +89,8 @@ def summarize(res: RunResult, final_pose: Sequence[float]) -> dict[str, Any]:
         out["hit"] = res.hit
     if res.fault is not None:
         out["fault"] = res.fault
+    if res.protective_stops is not None:  # the protective stop is on
+        out["protective_stops"] = res.protective_stops
     return out
 
 

@@ -14,19 +14,21 @@ def run(quick: bool) -> list[dict[str, Any]]:
     from mpcshare.scenario import load_scenario
 
     rows = []
-    sc = load_scenario("paper-obstacles")
-    loop = make_loop(sc, mode="collaborative", seed=0)
     n = 200 if quick else 1500
+    for label, overrides in (("", []),
+                             (", protective stop on", ["safety.protective_stop=true"])):
+        loop = make_loop(load_scenario("paper-obstacles", overrides), mode="collaborative",
+                         seed=0)
 
-    def one_step() -> None:
-        if loop.outcome() is not None:
-            loop.reset()
-        loop.step()
+        def one_step(loop=loop) -> None:
+            if loop.outcome() is not None:
+                loop.reset()
+            loop.step()
 
-    med, p99 = measure(one_step, n)
-    rows.append(row("loop step: paper-obstacles collaborative (scan, VFH+, mediator, "
-                    "riccati M=1, controller)", med, p99, backend="riccati", M=1,
-                    constrained=False))
+        med, p99 = measure(one_step, n)
+        rows.append(row("loop step: paper-obstacles collaborative (scan, VFH+, mediator, "
+                        f"riccati M=1, controller){label}", med, p99, backend="riccati", M=1,
+                        constrained=False))
     for name in ("paper-obstacles", "paper-doorway"):
         reps = 2 if quick else 5
         ratios = []

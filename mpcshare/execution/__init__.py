@@ -8,12 +8,21 @@ A real robot would replace only this layer.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from mpcshare.execution.controller import PositionController
 from mpcshare.execution.params import ControllerParams, PlatformParams
-from mpcshare.execution.plant import Unicycle, UnicycleState, WorldLike, arc_displacement
+from mpcshare.execution.plant import (
+    Unicycle,
+    UnicycleState,
+    WorldLike,
+    _advance,
+    arc_displacement,
+)
 
 __all__ = [
     "ControllerParams",
@@ -111,3 +120,38 @@ class ExecutionLayer:
         for _ in range(n):
             st = self.plant.step(st, 0.0, 0.0, dt)
         return ExecutionOutput(st, 0.0, 0.0, "brake")
+
+    def braking_path(self, state: UnicycleState, T: float, every: int = 2) -> np.ndarray:
+        """The poses of a full stop from ``state``, as :meth:`brake` would drive it.
+
+        (v, omega) are commanded to zero, period after period, until the plant is at rest;
+        the pose is sampled every ``every`` substeps of ``T / substeps`` and at rest.
+
+        Parameters
+        ----------
+        state : UnicycleState
+            Where the stop starts (pose and velocities).
+        T : float
+            Control period in [s].
+        every : int
+            Substeps between samples (>= 1).
+
+        Returns
+        -------
+        numpy.ndarray
+            (P, 3) poses [m, m, rad] after ``state``, the last one at rest; (0, 3) if
+            ``state`` is at rest.
+        """
+        p = self.platform
+        dt = T / self.controller.params.substeps
+        dv, dw = p.a_max * dt, p.alpha_max * dt
+        x, y, th, v, w = state.x, state.y, state.theta, state.v, state.omega
+        # Each substep takes dv (dw) off |v| (|omega|) and clips at 0: a finite count.
+        n = int(math.ceil(max(abs(v) / dv, abs(w) / dw) + 1e-9)) if (v or w) else 0
+        out = []
+        for i in range(1, n + 1):
+            x, y, th, v, w = _advance(x, y, th, v, w, 0.0, 0.0, dt, dv, dw, p.v_max,
+                                      p.omega_max)
+            if i % every == 0 or i == n:
+                out.append((x, y, th))
+        return np.array(out, dtype=float).reshape(-1, 3)

@@ -8,6 +8,7 @@ from typing import Annotated
 from pydantic import ConfigDict, Field
 
 Pos = Annotated[float, Field(gt=0)]
+NonNeg = Annotated[float, Field(ge=0)]
 
 
 @dataclass(frozen=True)
@@ -53,6 +54,20 @@ class SafetyParams:
     rest_speed : float
         The platform is at rest when |v| < rest_speed in [m/s] and |omega| < rest_speed in
         [rad/s].
+    protective_stop : bool
+        Refuse any command whose period and subsequent full stop would bring the footprint
+        within ``protective_margin`` of a point the laser has seen, and brake instead
+        (:mod:`mpcshare.safety.protective`). Beyond the paper, so off by default: the
+        paper's figures reproduce its scheme without it. Turn it on for anything that
+        should not touch what it sees (the fault study runs both).
+    protective_margin : float
+        Clearance in [m] the protective stop keeps (ours: 0.02 m, the order of the laser's
+        noise and of the path's sampling; a platform already closer may not get closer).
+    protective_memory : float
+        The protective stop forgets a return once the platform is this far from it, in [m]
+        (ours: 1.5 m; the laser sees 180 degrees ahead, and a turn swings the footprint
+        through what it has passed; returns are remembered only if they came within the
+        stop's reach, about 0.6 m).
     """
 
     __pydantic_config__ = ConfigDict(extra="forbid")
@@ -68,3 +83,6 @@ class SafetyParams:
     max_invalid_fraction: Annotated[float, Field(gt=0, le=1)] = 1.0
     blocked_range: Pos = 1.0
     rest_speed: Pos = 1e-3
+    protective_stop: bool = False
+    protective_margin: NonNeg = 0.02
+    protective_memory: NonNeg = 1.5
