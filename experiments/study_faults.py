@@ -3,8 +3,10 @@
 Collaborative mode on paper-obstacles and paper-doorway (tremor 0.08 on both so that seeds
 differ); each trial injects one fault of one kind at one onset time for the rest of the run
 (``experiments/sweeps/faults_obstacles.toml``, ``faults_doorway.toml``: 10 kinds x 10 onsets
-x 10 seeds each, 100 trials per kind and scenario). The safety supervisor is expected to stop
-the platform without a collision. Per kind and scenario: collisions (after the onset, and
+x 10 seeds each, 100 trials per kind and scenario), each once with the paper's scheme as it
+is and once with the protective stop (``safety.protective_stop``, beyond the paper:
+:mod:`mpcshare.safety.protective`). The safety supervisor is expected to stop the platform
+without a collision. Per kind and scenario: collisions (after the onset, and
 apart those before it, when no fault was active yet), falls, runs that stopped, reached the
 goal or timed out; and for the runs that stopped, the stopping distance (the path the
 platform's centre travels from the onset to rest) and the stopping time (onset to rest),
@@ -126,6 +128,11 @@ def fault_trial(
     return {**summary, **out}
 
 
+def protective(r: dict[str, Any]) -> str:
+    """"on" if the trial ran with the protective stop (its summary counts the stops)."""
+    return "off" if r.get("protective_stops") is None else "on"
+
+
 def same_as(r: dict[str, Any], base: dict[str, Any] | None) -> bool:
     """Whether a trial ends as the no-fault run of its seed: same termination, steps, hit."""
     return base is not None and all(r.get(k) == base.get(k)
@@ -136,8 +143,9 @@ def group_stats(rows: Iterable[dict[str, Any]],
                 baseline: dict[tuple, dict[str, Any]] | None = None) -> dict[str, Any]:
     """Outcomes and stops of one (scenario, kind) group of trial rows.
 
-    ``baseline`` maps (scenario, seed) to the no-fault row of that seed: a fault trial's
-    collision that the baseline has too (same step, same obstacle) is counted apart.
+    ``baseline`` maps (scenario, protective, seed) to the no-fault row of that seed (and
+    setting of the protective stop): a fault trial's collision that the baseline has too
+    (same step, same obstacle) is counted apart.
     """
     rows = list(rows)
     baseline = baseline or {}
@@ -147,7 +155,7 @@ def group_stats(rows: Iterable[dict[str, Any]],
         act = [r for r in rows if r["fault_reached"]]
 
     def base(r: dict[str, Any]) -> dict[str, Any] | None:
-        return baseline.get((r["scenario_name"], int(r["seed"])))
+        return baseline.get((r["scenario_name"], protective(r), int(r["seed"])))
 
     stops = [r for r in act if r["stop_dist_m"] is not None]
     dist = np.array([r["stop_dist_m"] for r in stops], dtype=float)
@@ -175,6 +183,7 @@ def group_stats(rows: Iterable[dict[str, Any]],
         "hits": ", ".join(f"{v} {h}" for h, v in sorted(hits.items())) or "-",
         "collisions_before": sum(int(r["collided"]) for r in rows if not r["fault_reached"]),
         "falls": sum(int(r["fell"]) for r in act), "stopped": count(act, "stopped"),
+        "protective_stops": sum(int(r.get("protective_stops") or 0) > 0 for r in act),
         "goal": count(act, "goal"), "timeout": count(act, "timeout"),
         "v_max": max((r["v_onset"] for r in act if r["v_onset"] is not None),
                      default=float("nan")),
@@ -241,23 +250,26 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     by_onset: dict[tuple, list] = defaultdict(list)
     for r in rows:
         kind, onset = _fault(r["faults"])
-        by[(r["scenario_name"], kind)].append(r)
+        by[(protective(r), r["scenario_name"], kind)].append(r)
         if kind != NO_FAULT:
-            by_onset[(r["scenario_name"], kind, onset)].append(r)
+            by_onset[(protective(r), r["scenario_name"], kind, onset)].append(r)
     order = {k: i for i, k in enumerate((NO_FAULT, *FAULT_KINDS))}
     scen = [sw.scenario for sw in sweeps]
-    baseline = {(r["scenario_name"], int(r["seed"])): r for r in rows
+    prot = {"off": 0, "on": 1}
+    baseline = {(r["scenario_name"], protective(r), int(r["seed"])): r for r in rows
                 if r["fault_kind"] == NO_FAULT}
-    groups = [{"scenario": sc, "kind": k, **group_stats(g, baseline)}
-              for (sc, k), g in sorted(by.items(), key=lambda kv: (scen.index(kv[0][0]),
-                                                                   order[kv[0][1]]))]
-    onsets = [{"scenario": sc, "kind": k, "onset": t, **group_stats(g, baseline)}
-              for (sc, k, t), g in sorted(by_onset.items(),
-                                          key=lambda kv: (scen.index(kv[0][0]),
-                                                          order[kv[0][1]], kv[0][2]))]
+    groups = [{"protective": p, "scenario": sc, "kind": k, **group_stats(g, baseline)}
+              for (p, sc, k), g in sorted(by.items(), key=lambda kv: (
+                  prot[kv[0][0]], scen.index(kv[0][1]), order[kv[0][2]]))]
+    onsets = [{"protective": p, "scenario": sc, "kind": k, "onset": t,
+               **group_stats(g, baseline)}
+              for (p, sc, k, t), g in sorted(by_onset.items(), key=lambda kv: (
+                  prot[kv[0][0]], scen.index(kv[0][1]), order[kv[0][2]], kv[0][3]))]
+    # The stops are the supervisor's (the protective stop acts only when it does not brake):
+    # drawn for the paper's scheme.
     points = [{"scenario": r["scenario_name"], "kind": r["fault_kind"], "v": r["v_onset"],
                "dist": r["stop_dist_m"], "time": r["stop_time_s"]}
-              for r in rows if r["stop_dist_m"] is not None]
+              for r in rows if r["stop_dist_m"] is not None and protective(r) == "off"]
     sc0 = load_scenario(sweeps[0].scenario_ref)
     fig = plotting.plot_fault_stops(
         points, a_max=sc0.platform.a_max, T=sc0.sim.T,
@@ -274,6 +286,48 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     return {"groups": groups, "rows": rows, "markdown": md, "figure": png, "reports": reports}
 
 
+def _headline(title: str, groups: list[dict]) -> list[str]:
+    """The paragraphs of one setting of the protective stop: baseline, collisions, stops."""
+    faulty = [g for g in groups if g["kind"] != NO_FAULT]
+    base = [g for g in groups if g["kind"] == NO_FAULT]
+    coll = sum(g["collisions"] for g in faulty)
+    same = sum(g["collisions_as_baseline"] for g in faulty)
+    active = sum(g["active"] for g in faulty)
+    falls = sum(g["falls"] for g in faulty)
+    coll_kinds = [f"{g['kind']} on {g['scenario']} ({g['collisions'] - g['collisions_as_baseline']}"
+                  f" of {g['collisions']}: {g['hits']})"
+                  for g in faulty if g["collisions"] > g["collisions_as_baseline"]]
+    going_on = [f"{g['kind']} on {g['scenario']} ({g['goal']} goal, {g['timeout']} timeout, "
+                f"{g['stopped']} stopped, {g['collisions']} collisions, {g['falls']} falls of "
+                f"{g['active']}; {g['as_baseline']} end exactly as the no-fault run of their "
+                "seed)" for g in faulty if g["goal"] + g["timeout"] > 0]
+    over = [g for g in faulty if g["n_ratio"] and g["within_bound"] < g["n_ratio"]]
+    base_text = "; ".join(f"{g['scenario']}: {g['goal']} of {g['n']} reach the goal, "
+                          f"{g['collisions']} collide ({g['hits']}), {g['timeout']} time out, "
+                          f"{g['falls']} fall" for g in base)
+    return [
+        f"### {title}",
+        "",
+        f"**Without a fault** (the baseline, same seeds): {base_text}.",
+        "",
+        f"**Collisions after a fault's onset: {coll} in {active} active trials"
+        + (f"; {same} of them are the no-fault run's own collision (same seed, same step, "
+           "same obstacle: the fault came too late to change it, or changed nothing)"
+           if coll else "") + "**"
+        + ("; the others, which the fault's run has and the no-fault run has not: "
+           + "; ".join(coll_kinds) if coll_kinds else "") + f". Falls (into B, which the "
+        f"laser cannot see) after the onset: {falls}. "
+        + ("Kinds after which the platform goes on (goal or timeout) instead of stopping: "
+           + "; ".join(going_on) + ". " if going_on else
+           "Every active fault stopped the platform or ended as the no-fault run. ")
+        + (("Stops longer than the bound: " + "; ".join(
+            f"{g['kind']} on {g['scenario']} ({g['n_ratio'] - g['within_bound']} of "
+            f"{g['n_ratio']}, up to {g['ratio_max']:.2f} x the bound)" for g in over) + ".")
+           if over else "Every stop is within the bound."),
+        "",
+    ]
+
+
 def fragment(sweeps: list[Sweep], groups: list[dict], onsets: list[dict], reports: list,
              timing: tuple[float, int], elapsed: float, quick: bool) -> str:
     """The Markdown fragment of the study (figures/studies/faults.md)."""
@@ -281,21 +335,6 @@ def fragment(sweeps: list[Sweep], groups: list[dict], onsets: list[dict], report
     run = sum(r.run for r in reports)
     skipped = sum(r.skipped for r in reports)
     failed = sum(r.failed for r in reports)
-    faulty = [g for g in groups if g["kind"] != NO_FAULT]
-    base = [g for g in groups if g["kind"] == NO_FAULT]
-    coll = sum(g["collisions"] for g in faulty)
-    same = sum(g["collisions_as_baseline"] for g in faulty)
-    active = sum(g["active"] for g in faulty)
-    coll_kinds = [f"{g['kind']} on {g['scenario']} ({g['collisions'] - g['collisions_as_baseline']}"
-                  f" of {g['collisions']}: {g['hits']})"
-                  for g in faulty if g["collisions"] > g["collisions_as_baseline"]]
-    going_on = [f"{g['kind']} on {g['scenario']} ({g['goal']} goal, {g['timeout']} timeout, "
-                f"{g['stopped']} stopped, {g['collisions']} collisions of {g['active']}; "
-                f"{g['as_baseline']} end exactly as the no-fault run of their seed)"
-                for g in faulty if g["goal"] + g["timeout"] > 0]
-    over = [g for g in faulty if g["n_ratio"] and g["within_bound"] < g["n_ratio"]]
-    base_text = "; ".join(f"{g['scenario']}: {g['goal']} of {g['n']} reach the goal, "
-                          f"{g['collisions']} collide ({g['hits']})" for g in base)
     onset_list = {sw.scenario: sorted({float(f[0]["start"]) for f in sw.grid["faults"] if f})
                   for sw in sweeps}
     per_kind = len(sweeps[0].seeds) * len(onset_list[sweeps[0].scenario])
@@ -307,7 +346,12 @@ def fragment(sweeps: list[Sweep], groups: list[dict], onsets: list[dict], report
         f"kind ({', '.join(FAULT_KINDS)}), for the rest of the run, at each onset ("
         + "; ".join(f"{sc}: {', '.join(f'{t:g}' for t in ts)} s" for sc, ts in onset_list.items())
         + f"), {len(sweeps[0].seeds)} seeds, and each seed once without a fault (the "
-        f"baseline): {total} trials, {per_kind} per kind and scenario. "
+        f"baseline); each trial once with the paper's scheme as it is and once with the "
+        "protective stop on (`safety.protective_stop`, beyond the paper: a command whose "
+        "period and full stop would come within 2 cm of a point the laser has seen (and "
+        "remembers within 1.5 m) is refused and the platform brakes; "
+        "`mpcshare/safety/protective.py`): "
+        f"{total} trials, {per_kind} per kind, scenario and setting. "
         "A fault whose onset comes after the run has ended (the goal reached sooner) never "
         "acts: such trials are counted in 'trials' but not in 'active', and a collision before "
         "the onset is not the fault's (column 'collisions before onset'). Stopping distance is "
@@ -320,21 +364,9 @@ def fragment(sweeps: list[Sweep], groups: list[dict], onsets: list[dict], report
         "other kinds; the bound assumes the speed at the onset is held until the fault is seen,"
         " while a stale stick's last command may still speed the platform up.",
         "",
-        f"**Without a fault** (the baseline, same seeds): {base_text}.",
-        "",
-        f"**Collisions after a fault's onset: {coll} in {active} active trials; {same} of them "
-        "are the no-fault run's own collision (same seed, same step, same obstacle: the fault "
-        "came too late to change it, or changed nothing)**"
-        + ("; the others, which the fault's run has and the no-fault run has not: "
-           + "; ".join(coll_kinds) if coll_kinds else "; none other") + ". "
-        + ("Kinds after which the platform goes on (goal or timeout) instead of stopping: "
-           + "; ".join(going_on) + ". " if going_on else
-           "Every active fault stopped the platform or ended as the no-fault run. ")
-        + (("Stops longer than the bound: " + "; ".join(
-            f"{g['kind']} on {g['scenario']} ({g['n_ratio'] - g['within_bound']} of "
-            f"{g['n_ratio']}, up to {g['ratio_max']:.2f} x the bound)" for g in over) + ".")
-           if over else "Every stop is within the bound."),
-        "",
+        *(line for p, title in (("off", "The paper's scheme (protective stop off)"),
+                                ("on", "With the protective stop (beyond the paper)"))
+          for line in _headline(title, [g for g in groups if g["protective"] == p])),
         timing_text(total, run, skipped, failed, *timing, elapsed)
         + " (`python experiments/study_faults.py figures`; specs "
         "`experiments/sweeps/faults_obstacles.toml` and `faults_doorway.toml`, store "
@@ -343,27 +375,31 @@ def fragment(sweeps: list[Sweep], groups: list[dict], onsets: list[dict], report
         f"![fault stops](studies/{NAME}.png)",
         "",
         md_table(
-            ["scenario", "fault", "trials", "active", "collisions (hit)",
+            ["protective stop", "scenario", "fault", "trials", "active", "collisions (hit)",
              "of them as without the fault", "collisions before onset", "falls", "stopped",
-             "goal", "timeout", "ends as without the fault", "max speed at onset [m/s]",
+             "goal", "timeout", "ends as without the fault", "runs with protective stops",
+             "max speed at onset [m/s]",
              "stopping distance median / max [m]", "stopping time median / max [s]",
              "max distance / bound", "max detection [s]"],
-            [[g["scenario"], g["kind"], g["n"], g["active"], f"{g['collisions']} ({g['hits']})",
+            [[g["protective"], g["scenario"], g["kind"], g["n"], g["active"],
+              f"{g['collisions']} ({g['hits']})",
               g["collisions_as_baseline"] if g["kind"] != NO_FAULT else "-",
               g["collisions_before"], g["falls"], g["stopped"], g["goal"], g["timeout"],
               g["as_baseline"] if g["kind"] != NO_FAULT else "-",
-              g["v_max"], f"{fmt_value(g['dist_med'])} / {fmt_value(g['dist_max'])}",
+              g["protective_stops"] if g["protective"] == "on" else "-", g["v_max"],
+              f"{fmt_value(g['dist_med'])} / {fmt_value(g['dist_max'])}",
               f"{fmt_value(g['time_med'])} / {fmt_value(g['time_max'])}", g["ratio_max"],
               g["detect_max"]] for g in groups]),
         "",
         "<details><summary>Per onset time</summary>",
         "",
         md_table(
-            ["scenario", "fault", "onset [s]", "trials", "active", "collisions",
+            ["protective stop", "scenario", "fault", "onset [s]", "trials", "active",
+             "collisions",
              "of them as without the fault", "falls", "stopped", "goal", "timeout",
              "max speed at onset [m/s]", "stopping distance median / max [m]",
              "stopping time median / max [s]"],
-            [[g["scenario"], g["kind"], f"{g['onset']:g}", g["n"], g["active"],
+            [[g["protective"], g["scenario"], g["kind"], f"{g['onset']:g}", g["n"], g["active"],
               g["collisions"], g["collisions_as_baseline"], g["falls"], g["stopped"], g["goal"],
               g["timeout"], g["v_max"],
               f"{fmt_value(g['dist_med'])} / {fmt_value(g['dist_max'])}",

@@ -3,11 +3,12 @@
 Runs the same sweep (``--trials`` trials of ``paper-obstacles``) into a fresh store per run
 and prints trials/s and the parallel efficiency ``T_serial / (workers * T_parallel)``, best
 of ``--repeat`` runs (the machine may be shared), and the median over the repeats of the
-Dask / pool ratio of two runs made back to back (less exposed to the machine's drift). ``--trial busy`` is a stand-in that burns
-about 40 ms of one core (:func:`mpcshare.sweep.testing.busy_trial`); ``--trial sleepy`` sleeps
-0.2 s and needs no CPU, so it measures the machinery alone even on a busy machine;
-``--trial real`` runs the closed loop (set ``--t-max`` to bound each run). Starting the pool or
-the cluster (until every worker has run a task) is timed apart from the sweep. Example::
+Dask / pool ratio of two runs made back to back (less exposed to the machine's drift).
+``--trial busy`` is a stand-in that burns about 40 ms of one core
+(:func:`mpcshare.sweep.testing.busy_trial`); ``--trial sleepy`` sleeps 0.2 s and needs no
+CPU, so it measures the machinery alone even on a busy machine; ``--trial real`` runs the
+closed loop (set ``--t-max`` to bound each run). Starting the pool or the cluster (until
+every worker has run a task) is timed apart from the sweep. Example::
 
     python experiments/sweeps/bench_executors.py --trial busy --trials 200 --workers 2
 """
