@@ -30,7 +30,7 @@ from mpcshare.deliberative import DeliberativeLayer
 from mpcshare.execution import ExecutionLayer, UnicycleState
 from mpcshare.human import HumanInput, HumanModel, HumanSource, arc_increment, joystick_to_command
 from mpcshare.safety.faults import FaultInjector
-from mpcshare.safety.protective import ProtectiveField
+from mpcshare.safety.protective import SAMPLE_SUBSTEPS, ProtectiveField
 from mpcshare.safety.supervisor import SafetySupervisor, limit_increment
 from mpcshare.scenario import Scenario
 from mpcshare.sequencer import Sequencer
@@ -208,7 +208,7 @@ class Loop:
             raw = HumanInput(t, 0.0, 0.0, True)
         verdict = self.supervisor.check(t, self.injector.human(t, raw), scan)
         if self.protective is not None:  # what the laser saw, unless the scan was rejected
-            self.protective.observe(pose, scan.hit_points() if verdict.scan is scan else None)
+            self.protective.observe(pose, scan if verdict.scan is scan else None)
         inp, scan = verdict.inp, verdict.scan
 
         # Human signal U_h(k): the joystick's (v, omega) along the exact arc over T.
@@ -243,9 +243,11 @@ class Loop:
         else:
             traj: list[tuple[float, float, float, float, float]] = []
             out = self.execution.step(self.state, pose + u, self.T, traj)
-            period = np.array([r[:3] for r in traj[1::2]], dtype=float).reshape(-1, 3)
+            every = SAMPLE_SUBSTEPS
+            period = np.array([r[:3] for r in traj[every - 1::every]],
+                              dtype=float).reshape(-1, 3)
             path = np.concatenate([period, out.state.pose[None, :],
-                                   self.execution.braking_path(out.state, self.T)])
+                                   self.execution.braking_path(out.state, self.T, every)])
             if not self.protective.allows(pose, path):
                 refused = True
                 self.protective.stops += 1

@@ -8,7 +8,6 @@ A real robot would replace only this layer.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -146,12 +145,15 @@ class ExecutionLayer:
         dt = T / self.controller.params.substeps
         dv, dw = p.a_max * dt, p.alpha_max * dt
         x, y, th, v, w = state.x, state.y, state.theta, state.v, state.omega
-        # Each substep takes dv (dw) off |v| (|omega|) and clips at 0: a finite count.
-        n = int(math.ceil(max(abs(v) / dv, abs(w) / dw) + 1e-9)) if (v or w) else 0
         out = []
-        for i in range(1, n + 1):
+        i = 0
+        # The plant's own substeps with (v, omega) commanded to zero: each takes dv (dw) off
+        # |v| (|omega|) and clips at 0, so the loop ends (plain floats: a numpy version of
+        # these ~50 scalar steps was three times slower).
+        while v != 0.0 or w != 0.0:
             x, y, th, v, w = _advance(x, y, th, v, w, 0.0, 0.0, dt, dv, dw, p.v_max,
                                       p.omega_max)
-            if i % every == 0 or i == n:
+            i += 1
+            if i % every == 0 or (v == 0.0 and w == 0.0):
                 out.append((x, y, th))
         return np.array(out, dtype=float).reshape(-1, 3)

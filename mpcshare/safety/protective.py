@@ -17,29 +17,76 @@ from every point in the field's memory, or, where the platform is already closer
 Otherwise the platform brakes instead (:meth:`ExecutionLayer.brake`), which the previous
 step's check found safe unless something new came into view.
 
-The memory holds, in world coordinates, the valid returns that came within reach of the
-platform (the farthest a point can be and still be touched within one period and a stop),
-added whenever the platform has moved 2 cm or turned 3 degrees since the last scan it kept,
-and dropped once the platform is ``memory`` metres from them: the LMS200 sees 180 degrees
-ahead, so an obstacle the platform drives up to and then turns beside is out of view when
-the turn would swing the footprint into it, and it must not be forgotten while the platform
-stands still (a first version that forgot after 3 s did, and hit C). The world is taken to
-be static. What the laser cannot see (a hole, an obstacle below the scan plane, anything
-behind the platform that never came into view) the field cannot see either: it prevents
-collisions with perceived obstacles, not falls.
+The memory holds what is out of the laser's view. The LMS200 sees 180 degrees ahead, so an
+obstacle the platform drives up to and then stands or turns beside is out of view exactly
+when a turn would swing the footprint into it. Every step, the returns within reach (the
+farthest a point can be and still be touched within one period and a stop) are checked as
+they are; those of the previous scan join the memory, and every remembered point the new
+scan can see (inside its field of view, with its beam reaching at least to within
+:data:`SEEN_TOLERANCE` of the point, or reading no return) is dropped, being measured
+afresh or gone; points are also dropped once the platform is ``memory`` metres from them.
+Returns within :data:`KEEP_WITHIN` of the footprint are remembered at once and never taken
+as seen (the worst of the noisy samples stands). So the memory is the trail of returns that
+left the view plus what is close, it grows only by merged samples while the platform stands
+still, and it forgets nothing by age (a first version that forgot after
+3 s let a platform stopped beside C forget it and turn into it). The world is taken to be
+static between sightings. What the laser cannot see (a hole, an obstacle below the scan
+plane, anything behind the platform that never came into view) the field cannot see
+either: it prevents collisions with perceived obstacles, not falls.
 
 Choices, stated in :class:`~mpcshare.safety.params.SafetyParams`: off by default (the
 paper's scheme has none, and figs. 6-9 reproduce it), ``protective_margin`` 0.02 m (at the
 level of the laser's noise, so that passing C at 1 cm in scenario 1 still counts as close
-rather than as contact; the check samples the path every ``T / 5`` at most, about 1 cm at
-the platform's top speed), ``protective_memory`` 1.5 m.
+rather than as contact), ``protective_memory`` 1.5 m. The path is sampled every ``T / 2``
+(:data:`SAMPLE_SUBSTEPS` substeps); between samples the footprint leaves the union of the
+sampled placements by under 2 mm at the platform's limits (0.06 rad of turn and 5 cm of
+travel along the heading per sample), well inside the margin.
 """
 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from mpcshare.world.scan import LaserScan
+
+
+def _seen(scan: LaserScan, pts: np.ndarray) -> np.ndarray:
+    """Which points (world frame, [m]) the scan sees.
+
+    A point is seen when it is in the scan's field of view and the beam toward it reads at
+    least the point's distance less :data:`SEEN_TOLERANCE` (+inf, no return, counts; NaN,
+    or a return too close to measure, does not).
+    """
+    sx, sy, sth = (float(v) for v in scan.pose)
+    dx, dy = pts[:, 0] - sx, pts[:, 1] - sy
+    bearing = np.remainder(np.arctan2(dy, dx) - sth - scan.angle_min, math.tau)
+    idx = np.rint(bearing / scan.angle_increment).astype(np.int64)
+    ranges = np.asarray(scan.ranges, dtype=float)
+    inside = idx < ranges.size
+    r = ranges[np.where(inside, idx, 0)]
+    return inside & (r >= np.hypot(dx, dy) - SEEN_TOLERANCE)
+
+
+def _near_returns(scan: LaserScan, x: float, y: float, reach: float) -> np.ndarray:
+    """The scan's valid returns (world frame, [m]) that may lie within ``reach`` of (x, y).
+
+    :meth:`LaserScan.hit_points` for the beams whose range is at most ``reach`` plus the
+    scanner's distance from (x, y) only (a few dozen of 361 near obstacles, none in the
+    open): the trigonometry is the cost.
+    """
+    sx, sy, sth = (float(v) for v in scan.pose)
+    r = np.asarray(scan.ranges, dtype=float)
+    limit = min(float(scan.range_max), reach + math.hypot(sx - x, sy - y))
+    ok = np.isfinite(r) & (r >= scan.range_min) & (r <= limit)
+    if not ok.any():
+        return np.zeros((0, 2))
+    a = scan.angles[ok] + sth
+    rr = r[ok]
+    return np.column_stack((sx + rr * np.cos(a), sy + rr * np.sin(a)))
 
 
 def footprint_clearance(
@@ -69,6 +116,18 @@ def footprint_clearance(
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     if pts.shape[0] == 0:
         return np.full(poses.shape[0], math.inf)
+    return point_clearances(poses, pts, half_length, half_width).min(axis=1)
+
+
+def point_clearances(
+    poses: np.ndarray, points: np.ndarray, half_length: float, half_width: float
+) -> np.ndarray:
+    """(P, n) signed distance in [m] of every point to every pose's footprint.
+
+    As :func:`footprint_clearance`, before the minimum over the points.
+    """
+    poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
     c = np.cos(poses[:, 2])[:, None]
     s = np.sin(poses[:, 2])[:, None]
     dx = pts[None, :, 0] - poses[:, 0:1]
@@ -77,15 +136,23 @@ def footprint_clearance(
     qy = np.abs(c * dy - s * dx) - half_width
     outside = np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0))
     inside = np.minimum(np.maximum(qx, qy), 0.0)
-    return (outside + inside).min(axis=1)
+    return outside + inside
 
 
-#: The memory keeps a scan when the platform has moved this far [m] or turned this much [rad]
-#: since the last scan it kept (a platform standing still does not pile up copies).
-KEEP_MOVE, KEEP_TURN = 0.02, math.radians(3.0)
-#: Remembered points are merged onto a grid of this cell [m] when there are more than
-#: :data:`MERGE_ABOVE` of them (a wall passed slowly is seen many times over).
-MERGE_CELL, MERGE_ABOVE = 0.005, 3000
+#: Substeps of the position controller's inner loop between two samples of a checked path.
+SAMPLE_SUBSTEPS = 5
+#: A remembered point counts as seen by a scan when the beam toward it reads at least its
+#: distance less this, in [m] (a return at the point or beyond it, or no return).
+SEEN_TOLERANCE = 0.05
+#: Returns within this distance [m] of the footprint are remembered at once, every sample,
+#: and never taken as seen again: the laser's noise (5 mm) would otherwise hand the check a
+#: fresh, slightly farther sample each step, and the rule "no closer than now" for a
+#: platform within the margin would let it creep into contact (hypothesis found this at a
+#: door frame). Kept, the worst sample stands.
+KEEP_WITHIN = 0.05
+#: Remembered points are merged onto a grid of this cell [m] (keeping one real return per
+#: cell) when there are more than :data:`MERGE_ABOVE` of them.
+MERGE_CELL, MERGE_ABOVE = 0.005, 2000
 
 
 class ProtectiveField:
@@ -132,41 +199,61 @@ class ProtectiveField:
     def reset(self) -> None:
         """Forget every point; zero the count of stops."""
         self._memory = np.zeros((0, 2))
-        self._current = np.zeros((0, 2))
+        self._last = np.zeros((0, 2))
         self._points = self._memory
-        self._kept_at: tuple[float, float, float] | None = None
         self.stops = 0
 
-    def observe(self, pose: np.ndarray, points: np.ndarray | None) -> None:
-        """Take one scan's returns (world frame, [m]) seen from ``pose`` [m, m, rad].
+    def observe(self, pose: np.ndarray, scan: LaserScan | None,
+                points: np.ndarray | None = None) -> None:
+        """Take one step's scan, seen from the platform's ``pose`` [m, m, rad].
 
-        ``None`` (a scan the supervisor rejected) adds nothing. Returns beyond ``reach`` are
-        dropped; those within it are checked this step and remembered if the platform has
-        moved since the last scan kept; remembered points beyond ``memory`` are forgotten.
+        Parameters
+        ----------
+        pose : numpy.ndarray
+            (3,) the platform's pose X(k).
+        scan : LaserScan or None
+            The scan (world-frame ``pose`` of the scanner, beams); None for a scan the
+            supervisor rejected: nothing is added, and nothing is taken as seen.
+        points : numpy.ndarray, optional
+            (n, 2) its returns in world coordinates [m], if already computed
+            (``scan.hit_points()`` by default). Without a scan, points are remembered as if
+            out of view (for tests).
         """
-        x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
-        cur = np.zeros((0, 2))
-        if points is not None:
-            pts = np.asarray(points, dtype=float).reshape(-1, 2)
-            near = np.hypot(pts[:, 0] - x, pts[:, 1] - y) <= self.reach  # False for NaN
-            cur = pts[near]
-        mem = self._memory
-        if mem.shape[0]:
-            mem = mem[np.hypot(mem[:, 0] - x, mem[:, 1] - y) <= self.memory]
-        k = self._kept_at
-        kept = False
-        if cur.shape[0] and (k is None or math.hypot(x - k[0], y - k[1]) >= KEEP_MOVE
-                             or abs(math.remainder(th - k[2], math.tau)) >= KEEP_TURN):
-            mem = np.concatenate([mem, cur])
-            self._kept_at = (x, y, th)
-            kept = True
-            if mem.shape[0] > MERGE_ABOVE:
-                cells = np.round(mem / MERGE_CELL).astype(np.int64)
-                _, first = np.unique(cells, axis=0, return_index=True)
-                mem = mem[np.sort(first)]
-        self._memory = mem
-        self._current = cur
-        self._points = np.concatenate([mem, cur]) if cur.shape[0] and not kept else mem
+        x, y = float(pose[0]), float(pose[1])
+        cand = np.concatenate([self._memory, self._last]) if self._last.shape[0] \
+            else self._memory
+        if points is None:
+            points = _near_returns(scan, x, y, self.reach) if scan is not None \
+                else np.zeros((0, 2))
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        cur = pts[np.hypot(pts[:, 0] - x, pts[:, 1] - y) <= self.reach]  # False for NaN
+        close = np.zeros((0, 2))
+        rest = cur
+        if cur.shape[0]:
+            near_fp = point_clearances(np.asarray(pose, dtype=float)[None, :3], cur,
+                                       self.half_length, self.half_width)[0] < KEEP_WITHIN
+            close, rest = cur[near_fp], cur[~near_fp]
+        if scan is not None and cand.shape[0] and np.asarray(scan.ranges).size:
+            keep = ~_seen(scan, cand)
+            keep |= point_clearances(np.asarray(pose, dtype=float)[None, :3], cand,
+                                     self.half_length, self.half_width)[0] < KEEP_WITHIN
+            cand = cand[keep]
+        if close.shape[0]:
+            cand = np.concatenate([cand, close])
+        if cand.shape[0]:
+            cand = cand[np.hypot(cand[:, 0] - x, cand[:, 1] - y) <= self.memory]
+        if cand.shape[0] > MERGE_ABOVE:
+            cells = np.floor(cand / MERGE_CELL).astype(np.int64)
+            _, first = np.unique(cells, axis=0, return_index=True)
+            cand = cand[np.sort(first)]
+        self._memory = cand
+        self._last = rest  # the close ones are in the memory already
+        self._points = np.concatenate([cand, rest]) if rest.shape[0] else cand
+
+    @property
+    def memory_points(self) -> np.ndarray:
+        """(n, 2) the remembered points (out of the last scan's view) in [m]."""
+        return self._memory
 
     @property
     def points(self) -> np.ndarray:
@@ -192,11 +279,24 @@ class ProtectiveField:
         pts = self._points
         if pts.shape[0] == 0:
             return True
-        near = np.hypot(pts[:, 0] - float(pose[0]), pts[:, 1] - float(pose[1])) <= self.reach
+        x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+        path = np.asarray(path, dtype=float).reshape(-1, 3)
+        # No point of the footprint moves farther than `move` along the path (the centre's
+        # displacement plus the circumradius times the turn), and a signed distance to a
+        # rigid body changes no faster than its points move: a point farther than
+        # circumradius + move + margin cannot come within the margin.
+        circum = math.hypot(self.half_length, self.half_width)
+        move = float(np.max(np.hypot(path[:, 0] - x, path[:, 1] - y) + circum * np.abs(
+            np.remainder(path[:, 2] - th + math.pi, math.tau) - math.pi))) if path.size else 0.0
+        d = np.hypot(pts[:, 0] - x, pts[:, 1] - y)
+        near = d <= min(self.reach, circum + move + self.margin)
         if not near.any():
             return True
         pts = pts[near]
-        now = float(footprint_clearance(np.asarray(pose, dtype=float)[None, :], pts,
-                                        self.half_length, self.half_width)[0])
-        along = float(footprint_clearance(path, pts, self.half_length, self.half_width).min())
-        return along >= min(self.margin, now) - 1e-9
+        if path.size == 0:
+            return True
+        # One call for the pose now and the path (the numpy overhead is per call).
+        d = footprint_clearance(np.vstack([[x, y, th], path]), pts, self.half_length,
+                                self.half_width)
+        now = float(d[0])
+        return float(d[1:].min()) >= min(self.margin, now) - 1e-9

@@ -104,6 +104,27 @@ def test_braking_path_covers_the_braking_distance_and_ends_at_rest(v):
     assert ex.braking_path(UnicycleState(1.0, 2.0, 0.3, 0.0, 0.0), 0.1).shape == (0, 3)
 
 
+@settings(max_examples=100, deadline=None)
+@given(v=st.floats(-0.5, 0.5), w=st.floats(-1.2, 1.2), th=st.floats(-4, 4),
+       every=st.integers(1, 5))
+def test_braking_path_is_the_plants_own_stop_sampled(v, w, th, every):
+    """The closed form equals the plant stepped substep by substep with (v, omega) = 0."""
+    ex = _layer()
+    st_ = UnicycleState(0.3, -0.2, th, v, w)
+    dt = 0.1 / ex.controller.params.substeps
+    ref = []
+    for _ in range(200):
+        st_ = ex.plant.step(st_, 0.0, 0.0, dt)
+        ref.append((st_.x, st_.y, st_.theta))
+        if st_.v == 0.0 and st_.omega == 0.0:
+            break
+    n = len(ref) if (v or w) else 0
+    path = ex.braking_path(UnicycleState(0.3, -0.2, th, v, w), 0.1, every=every)
+    want = [ref[i - 1] for i in range(1, n + 1) if i % every == 0 or i == n]
+    assert path.shape == (len(want), 3)
+    np.testing.assert_allclose(path, np.array(want).reshape(-1, 3), atol=1e-12)
+
+
 def test_braking_path_of_a_turn_stops_turning():
     ex = _layer()
     path = ex.braking_path(UnicycleState(0.0, 0.0, 0.0, 0.0, 1.2), 0.1)
@@ -133,23 +154,26 @@ def _forward_path(x0, v, ex=None):
 
 def test_a_command_whose_stop_reaches_the_wall_is_refused():
     f = _field()
-    f.observe(np.zeros(3), _wall(1.0))
+    f.observe(np.zeros(3), None, points=_wall(1.0))
     pose = np.zeros(3)
     v = 0.5  # period 0.05 m + stop 0.125 m: the front side reaches 0.325 + 0.175 = 0.5 m
     free = 1.0 - HL  # 0.675 m between the front side and the wall
     assert f.allows(pose, _forward_path(0.0, v))
     f2 = _field()
-    f2.observe(np.zeros(3), _wall(HL + 0.175 + 0.01))  # 1 cm beyond the stop: within the margin
+    # 1 cm beyond the stop: within the margin
+    f2.observe(np.zeros(3), None, points=_wall(HL + 0.175 + 0.01))
     assert not f2.allows(pose, _forward_path(0.0, v))
     f3 = _field()
-    f3.observe(np.zeros(3), _wall(HL + 0.175 + 0.03))  # 3 cm beyond: outside the margin
+    # 3 cm beyond: outside the margin
+    f3.observe(np.zeros(3), None, points=_wall(HL + 0.175 + 0.03))
     assert f3.allows(pose, _forward_path(0.0, v))
     assert free > 0.175
 
 
 def test_already_too_close_it_may_back_away_or_turn_but_not_come_closer():
     f = _field(margin=0.05)
-    f.observe(np.zeros(3), _wall(HL + 0.01))  # 1 cm in front: inside the 5 cm margin
+    # 1 cm in front: inside the 5 cm margin
+    f.observe(np.zeros(3), None, points=_wall(HL + 0.01))
     pose = np.zeros(3)
     closer = np.array([[0.005, 0.0, 0.0]])
     away = np.array([[-0.02, 0.0, 0.0], [-0.03, 0.0, 0.0]])
@@ -162,39 +186,76 @@ def test_already_too_close_it_may_back_away_or_turn_but_not_come_closer():
 def test_points_beyond_reach_are_not_checked_and_none_means_free():
     f = _field(reach=0.5)
     assert f.allows(np.zeros(3), np.array([[5.0, 0.0, 0.0]]))  # nothing seen yet
-    f.observe(np.zeros(3), _wall(0.6))
+    f.observe(np.zeros(3), None, points=_wall(0.6))
     # Beyond reach (0.6 > 0.5): not checked, even by a path that would run into it.
     assert f.allows(np.zeros(3), np.array([[0.5, 0.0, 0.0]]))
 
 
-def test_the_memory_keeps_what_was_seen_while_near_and_forgets_it_far_away():
-    f = _field(memory=1.5, reach=0.8)
-    wall_beside = np.column_stack([np.linspace(-0.5, 0.5, 41), np.full(41, -HW - 0.05)])
-    f.observe(np.zeros(3), wall_beside)
-    turn = np.array([[0.0, 0.0, a] for a in np.linspace(0.05, 0.6, 12)])  # corners swing out
-    for _ in range(100):  # standing still, the laser no longer sees it: still remembered
-        f.observe(np.zeros(3), np.zeros((0, 2)))
-    assert not f.allows(np.zeros(3), turn)
-    assert f.points.shape == (41, 2)  # standing still piles up no copies
-    f.observe(np.zeros(3), None)  # a rejected scan adds nothing and forgets nothing
-    assert not f.allows(np.zeros(3), turn)
-    far = np.array([2.0, 0.0, 0.0])  # the wall's nearest point is 2 m away: forgotten
-    f.observe(far, None)
-    assert f.points.shape == (0, 2)
-    f.observe(np.zeros(3), None)
-    assert f.allows(np.zeros(3), turn)  # came back, but it was forgotten
+def _scan_seeing(points, pose, n=361):
+    """A 180-degree LMS200-like scan from ``pose`` whose beams return at ``points`` (the
+    nearest per beam) and read no return (+inf) elsewhere."""
+    from mpcshare.world.scan import LaserScan
+
+    inc = math.radians(0.5)
+    ranges = np.full(n, np.inf)
+    for px, py in np.asarray(points, float).reshape(-1, 2):
+        b = math.remainder(math.atan2(py - pose[1], px - pose[0]) - pose[2], math.tau)
+        i = round((b + math.pi / 2) / inc)
+        if 0 <= i < n:
+            ranges[i] = min(ranges[i], math.hypot(px - pose[0], py - pose[1]))
+    return LaserScan(angle_min=-math.pi / 2, angle_max=-math.pi / 2 + (n - 1) * inc,
+                     angle_increment=inc, range_min=0.05, range_max=8.191, ranges=ranges,
+                     pose=tuple(float(v) for v in pose), time=0.0)
+
+
+def test_the_memory_keeps_what_left_the_view_until_seen_again_or_far_away():
+    f = _field(memory=1.5, reach=1.0)
+    wall = np.column_stack([np.linspace(0.2, 0.5, 31), np.full(31, -0.4)])  # ahead, right
+    a = np.zeros(3)
+    f.observe(a, _scan_seeing(wall, a))
+    assert f.memory_points.shape == (0, 2)  # in view: checked, not remembered
+    b = np.array([0.6, 0.0, 0.0])  # drove past it: the wall is behind, out of view
+    turn = np.array([[0.6, 0.0, t] for t in np.linspace(0.05, 0.6, 12)])  # rear swings right
+    for _ in range(50):  # standing there, the laser sees nothing at all
+        f.observe(b, _scan_seeing([], b))
+        assert f.memory_points.shape[0] == len(wall)  # kept, and no copies pile up
+        assert not f.allows(b, turn)
+    f.observe(b, None)  # a rejected scan adds nothing and forgets nothing
+    assert f.memory_points.shape[0] == len(wall)
+    back = np.array([0.6, 0.0, math.pi])  # turned round: the scan sees there is nothing
+    f.observe(back, _scan_seeing([], back))
+    assert f.memory_points.shape == (0, 2)
+    f.observe(a, _scan_seeing(wall, a))
+    f.observe(b, _scan_seeing([], b))
+    assert f.memory_points.shape[0] == len(wall)
+    f.observe(np.array([3.0, 0.0, 0.0]), None)  # 2.5 m or more from every point: forgotten
+    assert f.memory_points.shape == (0, 2)
+
+
+def test_a_remembered_point_hidden_behind_a_nearer_return_is_kept():
+    f = _field(memory=1.5, reach=1.0)
+    pose = np.zeros(3)
+    p = np.array([[0.6, 0.0]])
+    f.observe(pose, None, points=p)
+    f.observe(pose, None, points=np.zeros((0, 2)))  # p is now remembered
+    assert f.memory_points.tolist() == p.tolist()
+    f.observe(pose, _scan_seeing([[0.3, 0.0]], pose))  # a nearer return on its beam
+    assert [0.6, 0.0] in f.memory_points.tolist()
+    f.observe(pose, _scan_seeing([[0.8, 0.0]], pose))  # the beam reaches past it: gone
+    assert [0.6, 0.0] not in f.memory_points.tolist()
 
 
 def test_the_memory_takes_only_finite_returns_within_reach_and_merges_repeats():
     f = _field(reach=1.0)
-    f.observe(np.zeros(3), np.array([[np.nan, 0.5], [0.5, np.inf], [0.5, 0.5], [3.0, 3.0]]))
+    f.observe(np.zeros(3), None,
+              points=np.array([[np.nan, 0.5], [0.5, np.inf], [0.5, 0.5], [3.0, 3.0]]))
     assert f.points.tolist() == [[0.5, 0.5]]
     wall = _wall(0.6, -0.7, 0.7, n=141)  # 1 cm apart, all within reach
-    for i in range(60):  # seen again from 60 headings 3.4 deg apart: merged on a 5 mm grid
-        f.observe(np.array([0.0, 0.0, 0.06 * i]), wall + 1e-4 * i)
-        assert f.points.shape[0] <= MERGE_ABOVE + wall.shape[0]
+    for i in range(60):  # remembered again and again (no scan to say it is in view)
+        f.observe(np.zeros(3), None, points=wall + 1e-4 * i)
+        assert f.memory_points.shape[0] <= MERGE_ABOVE + wall.shape[0]
     assert 60 * wall.shape[0] > MERGE_ABOVE  # so it merged
-    cells = np.unique(np.round(f.points / MERGE_CELL), axis=0).shape[0]
+    cells = np.unique(np.floor(f.memory_points / MERGE_CELL), axis=0).shape[0]
     assert cells >= wall.shape[0]  # nothing lost: every point of the wall is still there
 
 
