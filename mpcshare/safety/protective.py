@@ -22,9 +22,9 @@ obstacle the platform drives up to and then stands or turns beside is out of vie
 when a turn would swing the footprint into it. Every step, the returns within reach (the
 farthest a point can be and still be touched within one period and a stop) are checked as
 they are; those of the previous scan join the memory, and every remembered point the new
-scan can see (inside its field of view, with its beam reaching at least to within
-:data:`SEEN_TOLERANCE` of the point, or reading no return) is dropped, being measured
-afresh or gone; points are also dropped once the platform is ``memory`` metres from them.
+scan accounts for (inside its field of view, and measured again by a beam next to it or
+free, every beam round it reaching beyond it: :func:`_seen`) is dropped; points are also
+dropped once the platform is ``memory`` metres from them.
 Returns within :data:`KEEP_WITHIN` of the footprint are remembered at once and never taken
 as seen (the worst of the noisy samples stands). So the memory is the trail of returns that
 left the view plus what is close, it grows only by merged samples while the platform stands
@@ -55,20 +55,33 @@ if TYPE_CHECKING:
 
 
 def _seen(scan: LaserScan, pts: np.ndarray) -> np.ndarray:
-    """Which points (world frame, [m]) the scan sees.
+    """Which remembered points (world frame, [m]) the scan accounts for.
 
-    A point is seen when it is in the scan's field of view and the beam toward it reads at
-    least the point's distance less :data:`SEEN_TOLERANCE` (+inf, no return, counts; NaN,
-    or a return too close to measure, does not).
+    A point is accounted for when it is in the scan's field of view and either the scan
+    measures it again (a beam next to its bearing, the nearest one or either neighbour,
+    returns within :data:`REMEASURED` of its distance: the scan's own return stands for it)
+    or the space is free (all three beams reach :data:`SEEN_TOLERANCE` beyond it, or read
+    no return). Anything else keeps it: hidden behind a nearer return, beside the last beam,
+    or only grazed, as the corner of a door post is once the platform is beside it (a
+    version that took "the nearest beam reads farther" for free space lost that corner,
+    and hit it).
     """
     sx, sy, sth = (float(v) for v in scan.pose)
     dx, dy = pts[:, 0] - sx, pts[:, 1] - sy
     bearing = np.remainder(np.arctan2(dy, dx) - sth - scan.angle_min, math.tau)
     idx = np.rint(bearing / scan.angle_increment).astype(np.int64)
     ranges = np.asarray(scan.ranges, dtype=float)
-    inside = idx < ranges.size
-    r = ranges[np.where(inside, idx, 0)]
-    return inside & (r >= np.hypot(dx, dy) - SEEN_TOLERANCE)
+    n = ranges.size
+    inside = idx < n
+    d = np.hypot(dx, dy)
+    near = np.zeros(idx.shape, dtype=bool)
+    free = inside.copy()
+    for off in (-1, 0, 1):
+        j = np.clip(idx + off, 0, n - 1)
+        r = ranges[j]
+        near |= np.abs(r - d) <= REMEASURED  # NaN and -inf: False
+        free &= r >= d + SEEN_TOLERANCE  # +inf: True; NaN: False
+    return inside & (near | free)
 
 
 def _near_returns(scan: LaserScan, x: float, y: float, reach: float) -> np.ndarray:
@@ -141,9 +154,10 @@ def point_clearances(
 
 #: Substeps of the position controller's inner loop between two samples of a checked path.
 SAMPLE_SUBSTEPS = 5
-#: A remembered point counts as seen by a scan when the beam toward it reads at least its
-#: distance less this, in [m] (a return at the point or beyond it, or no return).
-SEEN_TOLERANCE = 0.05
+#: A remembered point is free space when the beams round its bearing reach this far [m]
+#: beyond it (or read no return); it is measured again when one returns within
+#: :data:`REMEASURED` [m] of it (twice the laser's noise).
+SEEN_TOLERANCE, REMEASURED = 0.05, 0.01
 #: Returns within this distance [m] of the footprint are remembered at once, every sample,
 #: and never taken as seen again: the laser's noise (5 mm) would otherwise hand the check a
 #: fresh, slightly farther sample each step, and the rule "no closer than now" for a

@@ -245,6 +245,29 @@ def test_a_remembered_point_hidden_behind_a_nearer_return_is_kept():
     assert [0.6, 0.0] not in f.memory_points.tolist()
 
 
+def test_a_grazed_corner_is_kept_and_a_measured_or_vanished_point_is_dropped():
+    """The corner of a door post, once beside it: the beam nearest its bearing passes it and
+    the next one hits the post's face a few cm farther. Neither measures the corner again nor
+    shows free space, so it stays remembered (a version that dropped it hit the post)."""
+    pose = np.zeros(3)
+    corner = np.array([[0.6, 0.0]])  # bearing 0: beam 180 of the scan from pose
+
+    def remembered(ranges_at):
+        f = _field(memory=1.5, reach=1.0)
+        f.observe(pose, None, points=corner)
+        f.observe(pose, None, points=np.zeros((0, 2)))
+        sc = _scan_seeing([], pose)
+        for i, r in ranges_at.items():
+            sc.ranges[i] = r
+        f.observe(pose, sc)
+        return [0.6, 0.0] in f.memory_points.tolist()
+
+    assert remembered({180: 0.9, 181: 0.63})                 # grazed: kept
+    assert not remembered({179: 0.605})                      # measured again: dropped
+    assert not remembered({})                                # no return round it: gone
+    assert remembered({179: 0.9, 180: 0.9, 181: np.nan})     # one beam invalid: kept
+
+
 def test_the_memory_takes_only_finite_returns_within_reach_and_merges_repeats():
     f = _field(reach=1.0)
     f.observe(np.zeros(3), None,
@@ -330,6 +353,15 @@ def test_a_platform_stopped_beside_C_does_not_forget_it():
     _, res, summary = _run("paper-obstacles", ov, "collaborative", 1)
     assert summary["termination"] != "collision", summary.get("hit")
     assert summary["protective_stops"] > 30  # it did stand there, refusing the stick
+    assert summary["min_clearance_m"] > 0.01
+
+
+def test_a_door_post_grazed_from_beside_is_not_forgotten():
+    """The fault study found this: a stick stuck forward at 12 s, seed 8, the platform
+    squeezing through D; the post's corner was dropped as seen while only grazed."""
+    ov = ["human.tremor_amplitude=0.08", STUCK.format(t=12.0), "safety.protective_stop=true"]
+    _, _, summary = _run("paper-obstacles", ov, "collaborative", 8)
+    assert summary["termination"] != "collision", summary.get("hit")
     assert summary["min_clearance_m"] > 0.01
 
 
