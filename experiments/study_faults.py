@@ -10,8 +10,12 @@ without a collision. Per kind and scenario: collisions (after the onset, and
 apart those before it, when no fault was active yet), falls, runs that stopped, reached the
 goal or timed out; and for the runs that stopped, the stopping distance (the path the
 platform's centre travels from the onset to rest) and the stopping time (onset to rest),
-beside the speed at the onset and the bound v^2 / (2 a_max) + v (T + t_detect) (t_detect: the
-first period after the supervisor's timeout for a stale input, 0 otherwise).
+beside the speed at the onset and two bounds with t_h = T + t_detect (t_detect: the first
+period after the supervisor's timeout for a stale input, 0 otherwise): the speed held until
+the fault is seen, v^2 / (2 a_max) + v t_h, and the worst case, in which the last command
+accelerates the platform at a_max until then, v t_h + a_max t_h^2 / 2 + v_1^2 / (2 a_max)
+with v_1 = min(v + a_max t_h, v_max) (the same as the first for the faults seen at once,
+whose command is zeroed in the step they arrive).
 
 The trial function is :func:`fault_trial` (the real closed loop plus the stop measured on its
 trace), on a local process pool (fork start), into ``runs/faults.sqlite`` (resumable)::
@@ -88,15 +92,17 @@ def fault_trial(
         onset); ``detect_s`` (onset to the first step the supervisor names a fault, None if
         it never does); and, for a run that ended ``stopped``: ``stop_time_s`` (onset to the
         first step from which the pose no longer changes by more than ``rest_speed * T``),
-        ``stop_dist_m`` (path of the centre from the onset to rest) and ``stop_bound_m``
-        (v^2 / (2 a_max) + v (T + t_detect)); None otherwise.
+        ``stop_dist_m`` (path of the centre from the onset to rest), ``stop_bound_m``
+        (v^2 / (2 a_max) + v t_h, the speed held) and ``stop_bound_worst_m`` (the stale
+        command accelerating until the fault is seen; see the module docstring); None
+        otherwise.
     """
     loop, res, summary = simulate(scenario, mode, seed, overrides, backend, horizon)
     sc = loop.scenario
     if not sc.faults:  # the baseline: the same seed without a fault
         return {**summary, "fault_kind": NO_FAULT, "onset_s": None, "fault_reached": False,
                 "v_onset": None, "detect_s": None, "stop_time_s": None, "stop_dist_m": None,
-                "stop_bound_m": None}
+                "stop_bound_m": None, "stop_bound_worst_m": None}
     (fault,) = sc.faults
     T, onset = sc.sim.T, float(fault.start)
     n = len(res.records)
@@ -114,16 +120,24 @@ def fault_trial(
         "fault_kind": fault.kind, "onset_s": onset, "fault_reached": bool(reached),
         "v_onset": v0, "detect_s": (named[0] - k0) * T if named else None,
         "stop_time_s": None, "stop_dist_m": None, "stop_bound_m": None,
+        "stop_bound_worst_m": None,
     }
     if reached and summary["termination"] == "stopped":
         rest = sc.safety.rest_speed * T
         moving = np.nonzero((step[k0:] > rest) | (turn[k0:] > rest))[0]
         kr = k0 + (int(moving[-1]) + 1 if moving.size else 0)
         a_max = sc.platform.a_max
+        t_hold = T + detection_allowance(fault.kind, sc)
+        if detection_allowance(fault.kind, sc) > 0:  # the last command may still accelerate
+            v1 = min(v0 + a_max * t_hold, sc.platform.v_max)
+            worst = v0 * t_hold + 0.5 * a_max * t_hold ** 2 + v1 * v1 / (2 * a_max)
+        else:  # zeroed in the step it arrives: braking from the onset
+            worst = v0 * v0 / (2 * a_max) + v0 * t_hold
         out.update({
             "stop_time_s": kr * T - onset,
             "stop_dist_m": float(step[k0:kr].sum()),
-            "stop_bound_m": v0 * v0 / (2 * a_max) + v0 * (T + detection_allowance(fault.kind, sc)),
+            "stop_bound_m": v0 * v0 / (2 * a_max) + v0 * t_hold,
+            "stop_bound_worst_m": worst,
         })
     return {**summary, **out}
 
@@ -162,6 +176,9 @@ def group_stats(rows: Iterable[dict[str, Any]],
     tim = np.array([r["stop_time_s"] for r in stops], dtype=float)
     ratio = np.array([r["stop_dist_m"] / r["stop_bound_m"] for r in stops
                       if r["stop_bound_m"] and r["stop_bound_m"] > 1e-9], dtype=float)
+    worst = np.array([r["stop_dist_m"] / r["stop_bound_worst_m"] for r in stops
+                      if r.get("stop_bound_worst_m") and r["stop_bound_worst_m"] > 1e-9],
+                     dtype=float)
     det = [r["detect_s"] for r in act if r["detect_s"] is not None]
     hits: dict[str, int] = defaultdict(int)
     for r in act:
@@ -190,6 +207,8 @@ def group_stats(rows: Iterable[dict[str, Any]],
         "dist_med": q(dist, 50), "dist_max": q(dist, 100),
         "time_med": q(tim, 50), "time_max": q(tim, 100),
         "ratio_max": q(ratio, 100), "within_bound": int(np.sum(ratio <= 1.0 + 1e-9)),
+        "worst_max": q(worst, 100), "within_worst": int(np.sum(worst <= 1.0 + 1e-9)),
+        "n_worst": int(worst.size),
         "n_ratio": int(ratio.size),
         "detect_max": max(det) if det else float("nan"), "detected": len(det),
     }
@@ -302,6 +321,7 @@ def _headline(title: str, groups: list[dict]) -> list[str]:
                 f"{g['active']}; {g['as_baseline']} end exactly as the no-fault run of their "
                 "seed)" for g in faulty if g["goal"] + g["timeout"] > 0]
     over = [g for g in faulty if g["n_ratio"] and g["within_bound"] < g["n_ratio"]]
+    over_worst = [g for g in faulty if g["n_worst"] and g["within_worst"] < g["n_worst"]]
     base_text = "; ".join(f"{g['scenario']}: {g['goal']} of {g['n']} reach the goal, "
                           f"{g['collisions']} collide ({g['hits']}), {g['timeout']} time out, "
                           f"{g['falls']} fall" for g in base)
@@ -320,10 +340,14 @@ def _headline(title: str, groups: list[dict]) -> list[str]:
         + ("Kinds after which the platform goes on (goal or timeout) instead of stopping: "
            + "; ".join(going_on) + ". " if going_on else
            "Every active fault stopped the platform or ended as the no-fault run. ")
-        + (("Stops longer than the bound: " + "; ".join(
+        + (("Stops longer than the held-speed bound: " + "; ".join(
             f"{g['kind']} on {g['scenario']} ({g['n_ratio'] - g['within_bound']} of "
-            f"{g['n_ratio']}, up to {g['ratio_max']:.2f} x the bound)" for g in over) + ".")
-           if over else "Every stop is within the bound."),
+            f"{g['n_ratio']}, up to {g['ratio_max']:.2f} x the bound)" for g in over) + ". ")
+           if over else "Every stop is within the held-speed bound. ")
+        + (("Stops longer than the worst-case bound: " + "; ".join(
+            f"{g['kind']} on {g['scenario']} ({g['n_worst'] - g['within_worst']} of "
+            f"{g['n_worst']}, up to {g['worst_max']:.2f} x)" for g in over_worst) + ".")
+           if over_worst else "Every stop is within the worst-case bound."),
         "",
     ]
 
@@ -357,12 +381,15 @@ def fragment(sweeps: list[Sweep], groups: list[dict], onsets: list[dict], report
         "the onset is not the fault's (column 'collisions before onset'). Stopping distance is "
         "the path of the platform's centre from the onset to rest (the pose changing by less "
         "than rest_speed T = 1e-4 m and 1e-4 rad per step from then on), stopping time the time"
-        " from the onset to rest; both over the runs that ended 'stopped'. The bound is v^2 / "
-        "(2 a_max) + v (T + t_detect) with v the speed at the onset, a_max = 1 m/s^2, T = 0.1 s"
-        " and t_detect the first period after the supervisor's timeout for a stale joystick "
-        "(0.2 s) or scan (2 T), i.e. 0.3 s (a sample is stale once strictly older), 0 for the "
-        "other kinds; the bound assumes the speed at the onset is held until the fault is seen,"
-        " while a stale stick's last command may still speed the platform up.",
+        " from the onset to rest; both over the runs that ended 'stopped'. Two bounds, with v "
+        "the speed at the onset, a_max = 1 m/s^2, v_max = 0.5 m/s, T = 0.1 s and t_h = T + "
+        "t_detect, t_detect the first period after the supervisor's timeout for a stale "
+        "joystick (0.2 s) or scan (2 T), i.e. 0.3 s (a sample is stale once strictly older), 0"
+        " for the other kinds: the held-speed bound v^2 / (2 a_max) + v t_h assumes the speed "
+        "at the onset is held until the fault is seen; the worst-case bound v t_h + a_max t_h^2"
+        " / 2 + v_1^2 / (2 a_max), v_1 = min(v + a_max t_h, v_max), lets a stale input's last "
+        "command accelerate the platform until then (for the kinds seen at once it is the "
+        "held-speed bound).",
         "",
         *(line for p, title in (("off", "The paper's scheme (protective stop off)"),
                                 ("on", "With the protective stop (beyond the paper)"))
@@ -380,7 +407,8 @@ def fragment(sweeps: list[Sweep], groups: list[dict], onsets: list[dict], report
              "goal", "timeout", "ends as without the fault", "runs with protective stops",
              "max speed at onset [m/s]",
              "stopping distance median / max [m]", "stopping time median / max [s]",
-             "max distance / bound", "max detection [s]"],
+             "max distance / held-speed bound", "max distance / worst-case bound",
+             "max detection [s]"],
             [[g["protective"], g["scenario"], g["kind"], g["n"], g["active"],
               f"{g['collisions']} ({g['hits']})",
               g["collisions_as_baseline"] if g["kind"] != NO_FAULT else "-",
@@ -389,7 +417,7 @@ def fragment(sweeps: list[Sweep], groups: list[dict], onsets: list[dict], report
               g["protective_stops"] if g["protective"] == "on" else "-", g["v_max"],
               f"{fmt_value(g['dist_med'])} / {fmt_value(g['dist_max'])}",
               f"{fmt_value(g['time_med'])} / {fmt_value(g['time_max'])}", g["ratio_max"],
-              g["detect_max"]] for g in groups]),
+              g["worst_max"], g["detect_max"]] for g in groups]),
         "",
         "<details><summary>Per onset time</summary>",
         "",

@@ -51,3 +51,15 @@ def test_stale_faults_are_seen_one_period_after_the_timeout():
     assert STUDY.detection_allowance("joystick_stale", sc) == pytest.approx(0.3)
     assert STUDY.detection_allowance("scan_stale", sc) == pytest.approx(0.3)
     assert STUDY.detection_allowance("joystick_nan", sc) == 0.0
+
+
+def test_stale_faults_stop_within_the_worst_case_bound(quick):
+    # A stale input's last command may still accelerate the platform until the fault is
+    # seen: the worst-case bound allows for that, and is never below the held-speed one.
+    _, res = quick
+    stale = [r for r in res["rows"] if r["fault_kind"] == "joystick_stale"]
+    assert stale
+    for r in stale:
+        assert r["detect_s"] == pytest.approx(0.3)
+        assert r["stop_bound_worst_m"] >= r["stop_bound_m"] - 1e-12
+        assert r["stop_dist_m"] <= r["stop_bound_worst_m"] + 1e-9, r
