@@ -3,7 +3,8 @@
 Runs the same sweep (``--trials`` trials of ``paper-obstacles``) into a fresh store per run
 and prints trials/s and the parallel efficiency ``T_serial / (workers * T_parallel)``, best
 of ``--repeat`` runs (the machine may be shared), and the median over the repeats of the
-Dask / pool ratio of two runs made back to back (less exposed to the machine's drift).
+Dask / pool ratio of two runs made back to back (less exposed to the machine's drift), in
+an order that alternates from one repeat to the next.
 ``--trial busy`` is a stand-in that burns about 40 ms of one core
 (:func:`mpcshare.sweep.testing.busy_trial`); ``--trial sleepy`` sleeps 0.2 s and needs no
 CPU, so it measures the machinery alone even on a busy machine; ``--trial real`` runs the
@@ -89,9 +90,12 @@ def main(argv: list[str] | None = None) -> None:
     best: dict[str, tuple[float, float]] = {}
     paired: list[float] = []
     with tempfile.TemporaryDirectory() as d:
-        for _ in range(args.repeat):
+        for i in range(args.repeat):
             this: dict[str, float] = {}
-            for kind in ("serial", "pool", "dask"):
+            # The order alternates: on a shared VM, whatever runs last after a long busy
+            # stretch may run throttled, and a fixed order would charge that to one kind.
+            order = ("serial", "pool", "dask") if i % 2 == 0 else ("dask", "pool", "serial")
+            for kind in order:
                 start, run = _time(kind, sweep, args.workers, Path(d))
                 this[kind] = run
                 old = best.get(kind, (float("inf"), float("inf")))
