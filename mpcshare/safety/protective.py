@@ -68,20 +68,32 @@ def _seen(scan: LaserScan, pts: np.ndarray) -> np.ndarray:
     """
     sx, sy, sth = (float(v) for v in scan.pose)
     dx, dy = pts[:, 0] - sx, pts[:, 1] - sy
-    bearing = np.remainder(np.arctan2(dy, dx) - sth - scan.angle_min, math.tau)
-    idx = np.rint(bearing / scan.angle_increment).astype(np.int64)
+    out = np.zeros(pts.shape[0], dtype=bool)
     ranges = np.asarray(scan.ranges, dtype=float)
     n = ranges.size
+    inc = float(scan.angle_increment)
+    if -math.pi / 2 <= scan.angle_min and scan.angle_min + (n - 0.5) * inc <= math.pi / 2:
+        # A field of view within +/-90 degrees (the LMS200's): what lies behind the scanner
+        # is out of it, and the memory is mostly that; only the rest needs a bearing.
+        ahead = np.nonzero(dx * math.cos(sth) + dy * math.sin(sth) > 0.0)[0]
+    else:
+        ahead = np.arange(pts.shape[0])
+    if ahead.size == 0:
+        return out
+    dx, dy = dx[ahead], dy[ahead]
+    bearing = np.remainder(np.arctan2(dy, dx) - sth - scan.angle_min, math.tau)
+    idx = np.rint(bearing / inc).astype(np.int64)
     inside = idx < n
     d = np.hypot(dx, dy)
-    near = np.zeros(idx.shape, dtype=bool)
-    free = inside.copy()
-    for off in (-1, 0, 1):
-        j = np.clip(idx + off, 0, n - 1)
-        r = ranges[j]
-        near |= np.abs(r - d) <= REMEASURED  # NaN and -inf: False
-        free &= r >= d + SEEN_TOLERANCE  # +inf: True; NaN: False
-    return inside & (near | free)
+    r = ranges[np.clip(idx[:, None] + _AROUND, 0, n - 1)]  # (k, 3): the beam and neighbours
+    dd = d[:, None]
+    near = (np.abs(r - dd) <= REMEASURED).any(axis=1)  # NaN and -inf: False
+    free = (r >= dd + SEEN_TOLERANCE).all(axis=1)  # +inf: True; NaN: False
+    out[ahead] = inside & (near | free)
+    return out
+
+
+_AROUND = np.array([-1, 0, 1])
 
 
 def _near_returns(scan: LaserScan, x: float, y: float, reach: float) -> np.ndarray:
@@ -165,8 +177,9 @@ SEEN_TOLERANCE, REMEASURED = 0.05, 0.01
 #: door frame). Kept, the worst sample stands.
 KEEP_WITHIN = 0.05
 #: Remembered points are merged onto a grid of this cell [m] (keeping one real return per
-#: cell) when there are more than :data:`MERGE_ABOVE` of them.
-MERGE_CELL, MERGE_ABOVE = 0.005, 2000
+#: cell, so a point may move by up to the cell's diagonal, 7 mm) when there are more than
+#: :data:`MERGE_ABOVE` of them and twice as many as after the last merge.
+MERGE_CELL, MERGE_ABOVE = 0.005, 128
 
 
 class ProtectiveField:
@@ -215,6 +228,7 @@ class ProtectiveField:
         self._memory = np.zeros((0, 2))
         self._last = np.zeros((0, 2))
         self._points = self._memory
+        self._merged = 0  # memory size after the last merge
         self.stops = 0
 
     def observe(self, pose: np.ndarray, scan: LaserScan | None,
@@ -241,25 +255,25 @@ class ProtectiveField:
                 else np.zeros((0, 2))
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         cur = pts[np.hypot(pts[:, 0] - x, pts[:, 1] - y) <= self.reach]  # False for NaN
-        close = np.zeros((0, 2))
-        rest = cur
-        if cur.shape[0]:
-            near_fp = point_clearances(np.asarray(pose, dtype=float)[None, :3], cur,
-                                       self.half_length, self.half_width)[0] < KEEP_WITHIN
-            close, rest = cur[near_fp], cur[~near_fp]
-        if scan is not None and cand.shape[0] and np.asarray(scan.ranges).size:
-            keep = ~_seen(scan, cand)
-            keep |= point_clearances(np.asarray(pose, dtype=float)[None, :3], cand,
+        # One footprint distance for the current returns and the candidates together.
+        nc = cur.shape[0]
+        both = np.concatenate([cur, cand]) if cand.shape[0] else cur
+        close_fp = (point_clearances(np.asarray(pose, dtype=float)[None, :3], both,
                                      self.half_length, self.half_width)[0] < KEEP_WITHIN
-            cand = cand[keep]
+                    if both.shape[0] else np.zeros(0, dtype=bool))
+        close, rest = cur[close_fp[:nc]], cur[~close_fp[:nc]]
+        if scan is not None and cand.shape[0] and np.asarray(scan.ranges).size:
+            cand = cand[~_seen(scan, cand) | close_fp[nc:]]
         if close.shape[0]:
             cand = np.concatenate([cand, close])
         if cand.shape[0]:
             cand = cand[np.hypot(cand[:, 0] - x, cand[:, 1] - y) <= self.memory]
-        if cand.shape[0] > MERGE_ABOVE:
+        if cand.shape[0] > max(MERGE_ABOVE, 2 * self._merged):
             cells = np.floor(cand / MERGE_CELL).astype(np.int64)
-            _, first = np.unique(cells, axis=0, return_index=True)
+            key = (cells[:, 0] << 32) + (cells[:, 1] & 0xFFFFFFFF)  # one int per cell
+            _, first = np.unique(key, return_index=True)
             cand = cand[np.sort(first)]
+            self._merged = cand.shape[0]
         self._memory = cand
         self._last = rest  # the close ones are in the memory already
         self._points = np.concatenate([cand, rest]) if rest.shape[0] else cand

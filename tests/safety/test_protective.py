@@ -276,8 +276,11 @@ def test_the_memory_takes_only_finite_returns_within_reach_and_merges_repeats():
     wall = _wall(0.6, -0.7, 0.7, n=141)  # 1 cm apart, all within reach
     for i in range(60):  # remembered again and again (no scan to say it is in view)
         f.observe(np.zeros(3), None, points=wall + 1e-4 * i)
-        assert f.memory_points.shape[0] <= MERGE_ABOVE + wall.shape[0]
-    assert 60 * wall.shape[0] > MERGE_ABOVE  # so it merged
+        # Merged whenever it has doubled since the last merge (and passed MERGE_ABOVE):
+        # about one copy of the wall per 5 mm cell, never the 60 copies.
+        assert f.memory_points.shape[0] <= 2 * max(MERGE_ABOVE, 2 * wall.shape[0]) \
+            + wall.shape[0]
+    assert 60 * wall.shape[0] > 2 * max(MERGE_ABOVE, 2 * wall.shape[0])  # so it merged
     cells = np.unique(np.floor(f.memory_points / MERGE_CELL), axis=0).shape[0]
     assert cells >= wall.shape[0]  # nothing lost: every point of the wall is still there
 
