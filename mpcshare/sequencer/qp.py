@@ -186,10 +186,7 @@ class SparseQP:
         if self.rows_du is not None:
             sl = self.rows_du
             j0 = self.du_first
-            dh = np.empty((M - j0, 3))
-            dh[1 - j0:] = h[1:] - h[:-1]
-            if j0 == 0:
-                dh[0] = h[0] - problem.u_prev
+            dh = _step_offsets(h, problem.u_prev, j0)
             du = problem.du_max[j0:]
             np.subtract(-du, dh, out=ld[sl].reshape(-1, 3))
             np.subtract(du, dh, out=ud[sl].reshape(-1, 3))
@@ -215,6 +212,20 @@ class SparseQP:
     def unpack(self, w: np.ndarray) -> np.ndarray:
         """U_a (M, 3) from a solution vector w."""
         return w[: 3 * self.M].reshape(self.M, 3)
+
+
+def _step_offsets(h: np.ndarray, u_prev: np.ndarray, j0: int) -> np.ndarray:
+    """(M - j0, 3) the changes between consecutive offsets ``h`` (rows j0..M-1).
+
+    Row j is ``h[j] - h[j-1]``, and ``h[0] - u_prev`` for j = 0 (when ``j0`` is 0): what the
+    increment-rate bounds are shifted by, in both QP layouts.
+    """
+    M = h.shape[0]
+    dh = np.empty((M - j0, 3))
+    dh[1 - j0:] = h[1:] - h[:-1]
+    if j0 == 0:
+        dh[0] = h[0] - u_prev
+    return dh
 
 
 def _lower_ones(M: int) -> np.ndarray:
@@ -303,10 +314,7 @@ class CondensedQP:
                 np.subtract(problem.u_max.ravel(), hr, out=self.ub)
         if self.n_du:
             j0 = self.du_first
-            dh = np.empty((M - j0, 3))
-            dh[1 - j0:] = h[1:] - h[:-1]
-            if j0 == 0:
-                dh[0] = h[0] - problem.u_prev
+            dh = _step_offsets(h, problem.u_prev, j0)
             du = problem.du_max[j0:]
             np.subtract(-du, dh, out=self.c_lo[: self.n_du].reshape(-1, 3))
             np.subtract(du, dh, out=self.c_hi[: self.n_du].reshape(-1, 3))
