@@ -106,6 +106,8 @@ class RunResult:
     horizon: int
     fault: str | None = None
     inputs: list[HumanInput] = field(default_factory=list)
+    #: Steps whose command the protective stop refused (the records' ``protective``
+    #: column, summed); None when the protective stop is off.
     protective_stops: int | None = None
 
     def column(self, name: str) -> np.ndarray:
@@ -158,14 +160,8 @@ class Loop:
         self.supervisor = SafetySupervisor(sc.safety, self.T)
         self.protective: ProtectiveField | None = None
         if sc.safety.protective_stop:
-            pp = sc.platform
-            hl, hw = 0.5 * pp.length, 0.5 * pp.width
-            # Farthest a remembered point can be and still be touched within one period
-            # and a stop: the travel at top speed, the stop, the footprint's circumradius.
-            reach = (pp.v_max * self.T + pp.v_max ** 2 / (2.0 * pp.a_max) + math.hypot(hl, hw)
-                     + sc.safety.protective_margin + 1e-3)
-            self.protective = ProtectiveField(hl, hw, sc.safety.protective_margin,
-                                              sc.safety.protective_memory, reach)
+            self.protective = ProtectiveField.for_platform(
+                sc.platform, self.T, sc.safety.protective_margin, sc.safety.protective_memory)
         self.goal = np.asarray(sc.goal, dtype=float)
         self.reset()
 
@@ -250,7 +246,6 @@ class Loop:
                                    self.execution.braking_path(out.state, self.T, every)])
             if not self.protective.allows(pose, path):
                 refused = True
-                self.protective.stops += 1
                 out = self.execution.brake(self.state, self.T)
         fault = "+".join(f for f in (verdict.fault, "sequencer_fail" if seq_fail else "") if f)
 
@@ -329,7 +324,8 @@ class Loop:
             fallbacks=int(self.sequencer.fallbacks),
             backend=self.scenario.sequencer.backend, horizon=self.scenario.sequencer.horizon,
             fault=self.fault, inputs=list(self.inputs),
-            protective_stops=None if self.protective is None else self.protective.stops,
+            protective_stops=(None if self.protective is None
+                              else sum(r.protective for r in records)),
         )
 
 

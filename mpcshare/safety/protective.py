@@ -51,6 +51,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
+    from mpcshare.execution.params import PlatformParams
     from mpcshare.world.scan import LaserScan
 
 
@@ -94,24 +95,6 @@ def _seen(scan: LaserScan, pts: np.ndarray) -> np.ndarray:
 
 
 _AROUND = np.array([-1, 0, 1])
-
-
-def _near_returns(scan: LaserScan, x: float, y: float, reach: float) -> np.ndarray:
-    """The scan's valid returns (world frame, [m]) that may lie within ``reach`` of (x, y).
-
-    :meth:`LaserScan.hit_points` for the beams whose range is at most ``reach`` plus the
-    scanner's distance from (x, y) only (a few dozen of 361 near obstacles, none in the
-    open): the trigonometry is the cost.
-    """
-    sx, sy, sth = (float(v) for v in scan.pose)
-    r = np.asarray(scan.ranges, dtype=float)
-    limit = min(float(scan.range_max), reach + math.hypot(sx - x, sy - y))
-    ok = np.isfinite(r) & (r >= scan.range_min) & (r <= limit)
-    if not ok.any():
-        return np.zeros((0, 2))
-    a = scan.angles[ok] + sth
-    rr = r[ok]
-    return np.column_stack((sx + rr * np.cos(a), sy + rr * np.sin(a)))
 
 
 def footprint_clearance(
@@ -197,13 +180,8 @@ class ProtectiveField:
         forgotten, in [m] (at least ``reach``).
     reach : float
         Points farther than this from the platform's reference point, in [m], are neither
-        checked nor remembered (they cannot be touched within one period and a stop); set
-        by the loop from the platform's limits.
-
-    Attributes
-    ----------
-    stops : int
-        Steps in which a command was refused since :meth:`reset`.
+        checked nor remembered (they cannot be touched within one period and a stop); see
+        :meth:`for_platform`.
     """
 
     def __init__(self, half_length: float, half_width: float, margin: float, memory: float,
@@ -223,13 +201,27 @@ class ProtectiveField:
         self.reach = float(reach)
         self.reset()
 
+    @classmethod
+    def for_platform(cls, platform: PlatformParams, T: float, margin: float,
+                     memory: float) -> ProtectiveField:
+        """The field of a platform driven with period ``T`` [s].
+
+        Its reach is the farthest a point can be from the reference point and still be
+        touched within one period and a stop: the travel at top speed over T, the stop
+        from top speed v_max^2 / (2 a_max), the footprint's circumradius and the margin
+        (plus 1 mm).
+        """
+        hl, hw = 0.5 * platform.length, 0.5 * platform.width
+        reach = (platform.v_max * T + platform.v_max ** 2 / (2.0 * platform.a_max)
+                 + math.hypot(hl, hw) + margin + 1e-3)
+        return cls(hl, hw, margin, memory, reach)
+
     def reset(self) -> None:
-        """Forget every point; zero the count of stops."""
+        """Forget every point."""
         self._memory = np.zeros((0, 2))
         self._last = np.zeros((0, 2))
         self._points = self._memory
         self._merged = 0  # memory size after the last merge
-        self.stops = 0
 
     def observe(self, pose: np.ndarray, scan: LaserScan | None,
                 points: np.ndarray | None = None) -> None:
@@ -250,9 +242,13 @@ class ProtectiveField:
         x, y = float(pose[0]), float(pose[1])
         cand = np.concatenate([self._memory, self._last]) if self._last.shape[0] \
             else self._memory
-        if points is None:
-            points = _near_returns(scan, x, y, self.reach) if scan is not None \
-                else np.zeros((0, 2))
+        if points is None and scan is not None:
+            # Only beams that can end within reach of the platform: reach plus the
+            # scanner's distance from the platform's reference point.
+            sx, sy = float(scan.pose[0]), float(scan.pose[1])
+            points = scan.hit_points(max_range=self.reach + math.hypot(sx - x, sy - y))
+        elif points is None:
+            points = np.zeros((0, 2))
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         cur = pts[np.hypot(pts[:, 0] - x, pts[:, 1] - y) <= self.reach]  # False for NaN
         # One footprint distance for the current returns and the candidates together.

@@ -213,9 +213,10 @@ def _shutdown_pool(pool: cf.ProcessPoolExecutor, abort: bool) -> None:
 #: and small numpy arrays in a worker's task thread, so whatever else wakes in the worker
 #: takes the GIL from it: the statistical profiler (every 10 ms), the event-loop health tick
 #: (20 ms), the memory monitor (100 ms) and the system monitor (500 ms). A sweep reads none of
-#: them (no dashboard), so they are turned off or slowed; measured on 2 workers with the real
-#: trial, Dask's run time went from 1.15x to 0.97x the process pool's (median of 5 pairs,
-#: README "Performance"). The memory monitor still acts, once a second.
+#: them (no dashboard), so they are turned off or slowed. Measured on 2 workers with 200 real
+#: trials (experiments/sweeps/bench_executors.py), Dask's run time went from 1.23x to
+#: 1.08-1.11x the process pool's, best of 5-6 (README "Performance"). The memory monitor
+#: still acts, once a second.
 SWEEP_WORKER_CONFIG: dict[str, Any] = {
     "distributed.worker.profile.enabled": False,
     "distributed.admin.tick.interval": "1s",

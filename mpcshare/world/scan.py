@@ -55,9 +55,15 @@ class LaserScan:
         r = self.ranges
         return np.isfinite(r) & (r >= self.range_min) & (r <= self.range_max)
 
-    def hit_points(self) -> np.ndarray:
-        """(k, 2) world-frame points of the valid returns, in [m]."""
+    def hit_points(self, max_range: float | None = None) -> np.ndarray:
+        """(k, 2) world-frame points of the valid returns, in [m].
+
+        ``max_range`` [m], if given, keeps only the returns no farther than that from the
+        scanner (the trigonometry is then done for those beams only).
+        """
         ok = self.valid()
+        if max_range is not None:
+            ok &= self.ranges <= max_range
         a = self.angles[ok] + self.pose[2]
         r = self.ranges[ok]
         return np.column_stack((self.pose[0] + r * np.cos(a), self.pose[1] + r * np.sin(a)))
