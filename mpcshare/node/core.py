@@ -1,0 +1,422 @@
+r"""The shared-control node without a transport: messages in, one command per period out.
+
+A robot gives the node what the simulator gives the loop, as messages: the laser's scans,
+the joystick's samples (or a human's twist), the odometry. Each :meth:`SharedControlNode.tick`
+is one step k of :class:`mpcshare.loop.Loop` on the latest of them::
+
+    on_scan / on_joy | on_cmd / on_odom   (any order, any rate; malformed ones are counted)
+    tick(now) -> (v, omega)               (once per period T: publish it as cmd_vel)
+
+The step is the loop's, with the same layers built from the same scenario: the fault
+injector, the safety supervisor's verdict on the joystick and the scan, U_h along the arc,
+the deliberative layer (VFH, the indices, alpha), the sequencer, the speed limit near
+obstacles, the protective stop and the execution layer. The execution layer predicts the
+period from the odometry's state (pose and twist) and the node sends its mean command
+``(v_cmd, omega_cmd)``; the robot's own base controller tracks it. A brake (a stale
+joystick, any scan fault, a refused command) is the zero twist: the base decelerates
+within its limits, as :meth:`~mpcshare.execution.ExecutionLayer.brake` assumes.
+
+What the node adds, and the loop does not need:
+
+* A scan is placed where the laser was at the scan's own time stamp: the odometry nearest
+  in time (interpolated between the two around it), composed with the laser's offset in
+  the base frame (:class:`~mpcshare.node.params.NodeParams`; no tf needed).
+* Malformed messages are rejected and counted in :attr:`SharedControlNode.rejected`: a scan
+  whose ``ranges`` do not match its angles, a Joy without the configured axes, non-finite
+  odometry. A NaN or infinite joystick axis is counted too, and handed on to the
+  supervisor, which zeroes and latches it (a dropped sample would leave the previous
+  deflection in force until it went stale).
+* Before the first scan the scan is empty (``scan_empty``: brake); before the first joystick
+  sample the stick is neutral, stamped at the start (``joystick_stale`` after the
+  timeout); without odometry, or with odometry older than ``odom_timeout``, the command is
+  zero and the fault is ``odom_missing`` / ``odom_stale``.
+* Times are seconds since ``t0`` (the run's start), so that the scenario's fault schedule
+  and the records read as in the simulator.
+
+No ROS import here: :mod:`mpcshare.ros` is one transport of it.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from collections import Counter
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from mpcshare._angles import wrap_angle
+from mpcshare.deliberative import DeliberativeLayer
+from mpcshare.execution import ExecutionLayer, ExecutionOutput, UnicycleState
+from mpcshare.human import HumanInput, arc_increment, joystick_to_command
+from mpcshare.loop import MODES, StepRecord
+from mpcshare.node.params import NodeParams
+from mpcshare.safety.faults import FaultInjector
+from mpcshare.safety.protective import SAMPLE_SUBSTEPS, ProtectiveField
+from mpcshare.safety.supervisor import SafetySupervisor, limit_increment
+from mpcshare.scenario import Scenario
+from mpcshare.sequencer import Sequencer
+from mpcshare.world.scan import LaserScan
+
+__all__ = ["NodeStatus", "SharedControlNode"]
+
+_TAU = 2.0 * math.pi
+
+
+@dataclass(frozen=True)
+class NodeStatus:
+    """What one tick did (the ``/shared_control/state`` message).
+
+    Attributes
+    ----------
+    t : float
+        Tick time in [s] since the start.
+    v, omega : float
+        The command sent, [m/s] and [rad/s].
+    alpha : float
+        The mediator's weight of the ANM (0: the human's step; NaN when no step ran).
+    phase : str
+        The mediator's phase ("" when no step ran).
+    p_h, p_c : float
+        Non-collision indices of the human's and the ANM's directions [-].
+    fault : str
+        The faults of this tick, ``+``-joined; "" if none.
+    protective : bool
+        The protective stop refused the command and the platform brakes.
+    rejected : int
+        Malformed messages rejected so far (all inputs).
+    """
+
+    t: float
+    v: float
+    omega: float
+    alpha: float
+    phase: str
+    p_h: float
+    p_c: float
+    fault: str
+    protective: bool
+    rejected: int
+
+
+def _finite(*xs: float) -> bool:
+    try:
+        return all(math.isfinite(float(x)) for x in xs)
+    except (TypeError, ValueError):
+        return False
+
+
+class SharedControlNode:
+    """One scenario's shared control, fed by messages (see the module docstring).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The platform and every layer's parameters (its world is not used: the laser is).
+    mode : {"collaborative", "human", "anm"}
+        Who drives, as in :class:`~mpcshare.loop.Loop`.
+    params : NodeParams, optional
+        How the input messages are read.
+    t0 : float
+        The start time [s] of the clock that stamps the messages; node time is ``now - t0``.
+    goal : sequence of float, optional
+        (3,) the ANM's destination [m, m, rad] in the odometry's frame; default the
+        scenario's goal.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        mode: str = "collaborative",
+        params: NodeParams | None = None,
+        t0: float = 0.0,
+        goal: Sequence[float] | None = None,
+    ) -> None:
+        if mode not in MODES:
+            raise ValueError(f"mode: must be one of {MODES}, got {mode!r}")
+        self.scenario = sc = scenario
+        self.mode = mode
+        self.params = params if params is not None else NodeParams()
+        self.T = sc.sim.T
+        # The loop's layers, built as the loop builds them.
+        self.deliberative = DeliberativeLayer(sc.anm, sc.mediator, sc.platform, self.T)
+        self.sequencer = Sequencer(sc.sequencer)
+        self.execution = ExecutionLayer(sc.platform, sc.controller)
+        self.injector = FaultInjector(sc.faults, self.T)
+        self.supervisor = SafetySupervisor(sc.safety, self.T)
+        self.protective: ProtectiveField | None = None
+        if sc.safety.protective_stop:
+            self.protective = ProtectiveField.for_platform(
+                sc.platform, self.T, sc.safety.protective_margin, sc.safety.protective_memory)
+        p = self.params
+        self.laser_offset = (
+            float(sc.laser.mount_x if p.laser_x is None else p.laser_x),
+            float(0.0 if p.laser_y is None else p.laser_y),
+            float(0.0 if p.laser_yaw is None else p.laser_yaw),
+        )
+        self.t0 = float(t0)
+        self.goal = np.asarray(sc.goal if goal is None else goal, dtype=float).reshape(3)
+        self.reset()
+
+    def reset(self, t0: float | None = None) -> None:
+        """Switch-on: no inputs yet, every layer at rest, the supervisor latched."""
+        if t0 is not None:
+            self.t0 = float(t0)
+        self.deliberative.reset()
+        self.sequencer.reset()
+        self.injector.reset()
+        self.supervisor.reset()
+        if self.protective is not None:
+            self.protective.reset()
+        self._scan: LaserScan | None = None
+        self._scan_placed: LaserScan | None = None
+        self._joy: HumanInput | None = None
+        self._odom_t: list[float] = []
+        self._odom: list[UnicycleState] = []
+        #: Malformed messages rejected, by reason (e.g. ``scan_ranges``, ``joy_nan``).
+        self.rejected: Counter[str] = Counter()
+        self.k = 0
+        self.record: StepRecord | None = None
+        self.output: ExecutionOutput | None = None
+        self.status: NodeStatus | None = None
+
+    # -- inputs ------------------------------------------------------------------------------
+    def _reject(self, reason: str) -> bool:
+        self.rejected[reason] += 1
+        return False
+
+    def on_scan(self, scan: LaserScan) -> bool:
+        """Take a scan in the laser's own frame (``pose`` is ignored), stamped ``scan.time``.
+
+        ``time`` is in the clock of :attr:`t0`. Returns False (and counts it) if the
+        message is malformed: non-finite angles or stamp, a zero increment, or a number of
+        ranges that does not match ``(angle_max - angle_min) / angle_increment + 1``. A
+        negative increment (a laser mounted upside down) is turned into a positive one.
+        """
+        try:
+            amin, amax = float(scan.angle_min), float(scan.angle_max)
+            inc = float(scan.angle_increment)
+            rmin, rmax = float(scan.range_min), float(scan.range_max)
+            ranges = np.asarray(scan.ranges, dtype=float).ravel()
+            stamp = float(scan.time)
+        except (TypeError, ValueError):
+            return self._reject("scan_fields")
+        if not _finite(amin, amax, inc, rmin, rmax, stamp) or inc == 0.0 or rmax <= rmin:
+            return self._reject("scan_fields")
+        if ranges.size != round((amax - amin) / inc) + 1:
+            return self._reject("scan_ranges")
+        if inc < 0.0:
+            amin, amax, inc, ranges = amax, amin, -inc, ranges[::-1].copy()
+        angles = amin + inc * np.arange(ranges.size)  # as the simulated laser's
+        self._scan = LaserScan(amin, amax, inc, rmin, rmax, ranges, time=stamp - self.t0,
+                               _angles=angles)
+        self._scan_placed = None
+        return True
+
+    def _axis(self, a: float, scale: float) -> float:
+        dz = self.params.joy_deadzone
+        a = float(a)
+        if dz > 0.0 and math.isfinite(a):
+            a = 0.0 if abs(a) <= dz else math.copysign((abs(a) - dz) / (1.0 - dz), a)
+        return a * scale
+
+    def on_joy(self, axes: Sequence[float], stamp: float) -> bool:
+        """Take a joystick sample: ``axes`` as in ``sensor_msgs/Joy``, stamped ``stamp``.
+
+        The configured axes are read, deadzoned and scaled. A message without them is
+        rejected; NaN or infinite axes are counted and handed to the supervisor (zero,
+        latch until neutral).
+        """
+        p = self.params
+        try:
+            a_v = float(axes[p.joy_linear_axis])
+            a_w = float(axes[p.joy_angular_axis])
+            stamp = float(stamp)
+        except (IndexError, TypeError, ValueError):
+            return self._reject("joy_axes")
+        if not _finite(a_v, a_w):
+            self._reject("joy_nan")
+        inp = HumanInput(stamp - self.t0, self._axis(a_v, p.joy_linear_scale),
+                         self._axis(a_w, p.joy_angular_scale), _finite(stamp))
+        self._joy = inp
+        return _finite(a_v, a_w)
+
+    def on_cmd(self, v: float, omega: float, stamp: float) -> bool:
+        """Take the human's command as a twist ([m/s], [rad/s]) instead of a joystick.
+
+        Read as the deflection ``(v / v_max, omega / omega_max)``: beyond the platform's
+        limits it is out of range, and the supervisor latches it.
+        """
+        pl = self.scenario.platform
+        try:
+            v, omega, stamp = float(v), float(omega), float(stamp)
+        except (TypeError, ValueError):
+            return self._reject("cmd_fields")
+        ok = _finite(v, omega)
+        if not ok:
+            self._reject("cmd_nan")
+        self._joy = HumanInput(stamp - self.t0, v / pl.v_max, omega / pl.omega_max,
+                               _finite(stamp))
+        return ok
+
+    def on_odom(self, pose: Sequence[float], twist: Sequence[float], stamp: float) -> bool:
+        """Take the odometry: ``pose`` (x, y, yaw) [m, m, rad], ``twist`` (v, omega).
+
+        The yaw is unwrapped against the previous sample (the loop's heading is continuous).
+        Samples must come in time order; an older one, or a non-finite one, is rejected.
+        """
+        try:
+            x, y, yaw = (float(c) for c in pose)
+            v, w = (float(c) for c in twist)
+            t = float(stamp) - self.t0
+        except (TypeError, ValueError):
+            return self._reject("odom_fields")
+        if not _finite(x, y, yaw, v, w, t):
+            return self._reject("odom_nan")
+        if self._odom_t and t < self._odom_t[-1]:
+            return self._reject("odom_order")
+        if self._odom:
+            prev = self._odom[-1].theta
+            if abs(yaw - prev) > math.pi:
+                yaw = prev + math.remainder(yaw - prev, _TAU)
+        self._odom_t.append(t)
+        self._odom.append(UnicycleState(x, y, yaw, v, w))
+        if len(self._odom) > self.params.odom_history:
+            del self._odom_t[0], self._odom[0]
+        return True
+
+    def on_goal(self, goal: Sequence[float]) -> bool:
+        """Set the ANM's destination (x, y, theta) [m, m, rad] in the odometry's frame."""
+        try:
+            g = np.asarray([float(c) for c in goal], dtype=float).reshape(3)
+        except (TypeError, ValueError):
+            return self._reject("goal_fields")
+        if not np.all(np.isfinite(g)):
+            return self._reject("goal_nan")
+        self.goal = g
+        return True
+
+    # -- the pieces of a tick ----------------------------------------------------------------
+    def _pose_at(self, t: float) -> tuple[float, float, float]:
+        """The base's pose at time ``t`` from the odometry (interpolated, else the nearest)."""
+        ts, od = self._odom_t, self._odom
+        i = bisect.bisect_left(ts, t)
+        if i < len(ts) and ts[i] == t:
+            s = od[i]
+            return s.x, s.y, s.theta
+        if i == 0 or i == len(ts):
+            s = od[0] if i == 0 else od[-1]
+            return s.x, s.y, s.theta
+        a, b = od[i - 1], od[i]
+        f = (t - ts[i - 1]) / (ts[i] - ts[i - 1])
+        return (a.x + f * (b.x - a.x), a.y + f * (b.y - a.y),
+                a.theta + f * (b.theta - a.theta))
+
+    def _placed_scan(self, t: float) -> LaserScan:
+        """The latest scan, placed where the laser was at its stamp (empty before any)."""
+        if self._scan is None:
+            lp = self.scenario.laser
+            return LaserScan(lp.angle_min, lp.angle_min, lp.angle_increment, lp.range_min,
+                             lp.range_max, np.zeros(0), time=0.0)
+        if self._scan_placed is None:
+            x, y, th = self._pose_at(self._scan.time)
+            lx, ly, lth = self.laser_offset
+            c, s = math.cos(th), math.sin(th)
+            pose = (x + lx * c - ly * s, y + lx * s + ly * c, th + lth)
+            self._scan_placed = replace(self._scan, pose=pose)
+        return self._scan_placed
+
+    def _stop(self, t: float, fault: str) -> tuple[float, float]:
+        self.record, self.output = None, None
+        self.status = NodeStatus(t, 0.0, 0.0, math.nan, "", math.nan, math.nan, fault, False,
+                                 sum(self.rejected.values()))
+        self.k += 1
+        return 0.0, 0.0
+
+    def tick(self, now: float) -> tuple[float, float]:
+        """One period of the loop at time ``now`` (the clock of :attr:`t0`): ``(v, omega)``.
+
+        Returns the command to send in [m/s] and [rad/s]; :attr:`record` (a
+        :class:`~mpcshare.loop.StepRecord`, ``clearance`` NaN: the node knows no map),
+        :attr:`output` (the execution layer's prediction of the period) and :attr:`status`
+        tell the rest.
+        """
+        t = float(now) - self.t0
+        if not self._odom:
+            return self._stop(t, "odom_missing")
+        if t - self._odom_t[-1] > self.params.odom_timeout + 1e-9:
+            return self._stop(t, "odom_stale")
+        sc = self.scenario
+        state = self._odom[-1]
+        pose = np.array([state.x, state.y, state.theta])
+
+        # Sensing, with any injected fault; the supervisor checks both inputs before use.
+        scan = self.injector.scan(t, self._placed_scan(t))
+        raw = self._joy if self._joy is not None else HumanInput(0.0, 0.0, 0.0, True)
+        if self.mode == "anm":  # no human at the stick
+            raw = HumanInput(t, 0.0, 0.0, True)
+        verdict = self.supervisor.check(t, self.injector.human(t, raw), scan)
+        if self.protective is not None:  # what the laser saw, unless the scan was rejected
+            self.protective.observe(pose, scan if verdict.scan is scan else None)
+        inp, scan = verdict.inp, verdict.scan
+
+        # Human signal U_h(k): the joystick's (v, omega) along the exact arc over T.
+        v_h, w_h = joystick_to_command(inp, sc.platform)
+        u_h = arc_increment(pose[2], v_h, w_h, self.T)
+
+        # Deliberative layer: U_c, the indices, alpha, the mediated increment.
+        d = self.deliberative.step(scan, pose, u_h, self.goal, mode=self.mode)
+
+        # Sequencer: U(k) = U_h(k) + U_a(0) tracking X_m.
+        seq_fail = "injected_failure" if self.injector.sequencer_fails(t) else None
+        limit = sc.safety.speed_limit_near_obstacles
+        points = (scan.hit_points()
+                  if sc.sequencer.clearance is not None or limit is not None else None)
+        s = self.sequencer.step(pose, u_h, d.u_m, fail=seq_fail,
+                                obstacle_points=points if sc.sequencer.clearance is not None
+                                else None)
+        u = s.u
+        if limit is not None:
+            u = limit_increment(u, pose, points, sc.safety, self.T,
+                                speed=state.v, a_max=sc.platform.a_max)
+
+        # Execution: predicted from the odometry's state; a brake is the zero twist.
+        refused = False
+        if verdict.brake:
+            out = self.execution.brake(state, self.T)
+        elif self.protective is None:
+            out = self.execution.step(state, pose + u, self.T)
+        else:
+            traj: list[tuple[float, float, float, float, float]] = []
+            out = self.execution.step(state, pose + u, self.T, traj)
+            every = SAMPLE_SUBSTEPS
+            period = np.array([r[:3] for r in traj[every - 1::every]],
+                              dtype=float).reshape(-1, 3)
+            path = np.concatenate([period, out.state.pose[None, :],
+                                   self.execution.braking_path(out.state, self.T, every)])
+            if not self.protective.allows(pose, path):
+                refused = True
+                out = self.execution.brake(state, self.T)
+        fault = "+".join(f for f in (verdict.fault, "sequencer_fail" if seq_fail else "") if f)
+
+        self.record = StepRecord(
+            k=self.k, t=t, x=pose[0], y=pose[1], theta=float(wrap_angle(float(pose[2]))),
+            jv=raw.v_axis, jw=raw.omega_axis,
+            uh_x=u_h[0], uh_y=u_h[1], uh_theta=u_h[2],
+            uc_x=d.u_c[0], uc_y=d.u_c[1], uc_theta=d.u_c[2],
+            ua_x=s.u_a[0], ua_y=s.u_a[1], ua_theta=s.u_a[2],
+            u_x=u[0], u_y=u[1], u_theta=u[2],
+            v=out.v_cmd, omega=out.omega_cmd,
+            p_h=d.p_h, p_c=d.p_c, d_h=d.d_h, d_c=d.d_c, alpha=d.alpha, phase=d.phase,
+            theta_c=d.theta_c, blocked=bool(d.blocked),
+            solver_status=s.status, solve_us=s.solve_us,
+            clearance=math.nan,
+            fault=fault,
+            protective=refused,
+        )
+        self.output = out
+        self.status = NodeStatus(t, out.v_cmd, out.omega_cmd, d.alpha, d.phase, d.p_h, d.p_c,
+                                 fault, refused, sum(self.rejected.values()))
+        self.k += 1
+        return out.v_cmd, out.omega_cmd
