@@ -23,6 +23,7 @@ from matplotlib import patches  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from mpcshare.execution.plant import footprint_corners  # noqa: E402
 from mpcshare.loop import RunResult  # noqa: E402
 from mpcshare.scenario import Scenario  # noqa: E402
 from mpcshare.world.obstacles import Circle, Doorway, GridMap, Hole, Polygon, Wall  # noqa: E402
@@ -145,15 +146,6 @@ def plot_alpha_vs_k(runs: Sequence[RunResult], title: str = "") -> Figure:
     return fig
 
 
-def _footprint_corners(x: float, y: float, theta: float, width: float, length: float) -> np.ndarray:
-    """The four corners (4, 2) in [m] of a length x width rectangle centred on a pose."""
-    c, s = math.cos(theta), math.sin(theta)
-    hl, hw = 0.5 * length, 0.5 * width
-    local = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw]])
-    return np.column_stack((x + c * local[:, 0] - s * local[:, 1],
-                            y + s * local[:, 0] + c * local[:, 1]))
-
-
 def plot_runs_and_outcome_maps(
     runs: Sequence[tuple[str, RunResult]],
     maps: Sequence[tuple[str, np.ndarray, np.ndarray, Sequence[str]]] = (),
@@ -190,7 +182,7 @@ def plot_runs_and_outcome_maps(
         alpha = res.column("alpha")
         for r in res.records[::max(1, footprint_every)]:
             ax.add_patch(patches.Polygon(
-                _footprint_corners(r.x, r.y, r.theta, sc.platform.width, sc.platform.length),
+                footprint_corners((r.x, r.y, r.theta), sc.platform.length, sc.platform.width),
                 closed=True, fill=False, ec="0.6", lw=0.5))
         if len(xy) > 1:
             seg = np.stack((xy[:-1], xy[1:]), axis=1)

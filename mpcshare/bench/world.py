@@ -5,23 +5,15 @@ The issue's target: one LMS200 scan of paper-obstacles, median <= 200 us (aim: 1
 
 from __future__ import annotations
 
-import math
 from functools import partial
 from typing import Any
 
 import numpy as np
 
 from mpcshare.bench import measure, row
+from mpcshare.execution.plant import footprint_corners
 
 POSE = (2.5, 0.1, 0.05)  # [m, m, rad]: facing C, the doorway D behind it
-
-
-def _footprint(pose: tuple[float, float, float], length: float, width: float) -> np.ndarray:
-    """(4, 2) corners of a length x width rectangle centred on the pose, in [m]."""
-    x, y, th = pose
-    c, s = math.cos(th), math.sin(th)
-    loc = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * (length / 2, width / 2)
-    return np.column_stack((x + c * loc[:, 0] - s * loc[:, 1], y + s * loc[:, 0] + c * loc[:, 1]))
 
 
 def run(quick: bool) -> list[dict[str, Any]]:
@@ -34,8 +26,8 @@ def run(quick: bool) -> list[dict[str, Any]]:
     world = World.from_scenario(sc)
     laser = Laser(sc.laser, world)
     rng = np.random.default_rng(0)
-    fp = _footprint(POSE, sc.platform.length, sc.platform.width)
-    near_d = _footprint((5.9, 0.1, 0.05), sc.platform.length, sc.platform.width)
+    fp = footprint_corners(POSE, sc.platform.length, sc.platform.width)
+    near_d = footprint_corners((5.9, 0.1, 0.05), sc.platform.length, sc.platform.width)
     wheels = fp * 0.9 + fp.mean(axis=0) * 0.1
     rows = []
     med, p99 = measure(lambda: laser.scan(POSE, rng, 0.0), n)

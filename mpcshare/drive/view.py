@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from mpcshare.drive.joystick import import_pygame
+from mpcshare.execution.plant import footprint_corners
 from mpcshare.world import Circle, Doorway, GridMap, Hole, Polygon, Wall, World
 
 Colour = tuple[int, int, int]
@@ -291,11 +292,9 @@ class DriveView:
         if f.trail is not None and len(f.trail) > 1:
             pg.draw.lines(self.surface, TRAIL, False, self._px(f.trail), 2)
         x, y, th = (float(v) for v in f.pose[:3])
-        hl, hw = self.sc.platform.length / 2, self.sc.platform.width / 2
+        hl = self.sc.platform.length / 2
         c, s = math.cos(th), math.sin(th)
-        body = [(hl, -hw), (hl, hw), (-hl, hw), (-hl, -hw)]
-        corners = [(x + c * bx - s * by, y + s * bx + c * by) for bx, by in body]
-        pts = self._px(corners)
+        pts = self._px(footprint_corners(f.pose, self.sc.platform.length, self.sc.platform.width))
         pg.draw.polygon(self.surface, PLATFORM, pts)
         pg.draw.polygon(self.surface, PLATFORM_EDGE, pts, 2)
         nose = self.world_to_screen(x + c * hl, y + s * hl)

@@ -21,6 +21,8 @@ from mpcshare.execution.plant import (
     WorldLike,
     _advance,
     arc_displacement,
+    footprint_corners,
+    sinc,
 )
 
 __all__ = [
@@ -33,6 +35,8 @@ __all__ = [
     "UnicycleState",
     "WorldLike",
     "arc_displacement",
+    "footprint_corners",
+    "sinc",
 ]
 
 

@@ -68,7 +68,7 @@ import math
 from typing import Any
 
 from mpcshare.execution.params import ControllerParams, PlatformParams
-from mpcshare.execution.plant import UnicycleState, _advance, _sinc
+from mpcshare.execution.plant import UnicycleState, _advance, sinc
 
 __all__ = ["PositionController"]
 
@@ -153,7 +153,7 @@ class PositionController:
         v_sum = w_sum = 0.0
         if law == "tracking":
             half = 0.5 * dth
-            v_r = along / (T * _sinc(half))
+            v_r = along / (T * sinc(half))
             w_r = dth / T
             phi = th + half
             # Sideways residual of the arc's end, spread linearly over the period [m/s].
@@ -163,10 +163,7 @@ class PositionController:
             for i in range(n):
                 t = i * h
                 hr = 0.5 * w_r * t
-                if -1e-4 < hr < 1e-4:
-                    chord = v_r * t * (1.0 - hr * hr / 6.0)
-                else:
-                    chord = v_r * t * math.sin(hr) / hr
+                chord = sinc(hr, v_r * t)
                 a = th0 + hr
                 th_r = th0 + w_r * t
                 ex_w = x0 + chord * math.cos(a) + rvx * t - x

@@ -76,11 +76,45 @@ class WorldLike(Protocol):
         ...
 
 
-def _sinc(x: float) -> float:
-    """sin(x) / x, with its series below 1e-4 (error < 1e-18)."""
+def sinc(x: float, scale: float = 1.0) -> float:
+    """``scale * sin(x) / x`` (unnormalised sinc), its series ``1 - x^2 / 6`` below 1e-4.
+
+    The chord of an arc of length ``L`` and heading change ``2 x`` is ``sinc(x, L)``: every
+    arc in the package (the plant, the controller's reference, the human's increment and its
+    inverse) uses this one function. The series' error is below 1e-18 there. ``scale`` is
+    multiplied in before the division (``(scale sin x) / x``), as the hot loops of the
+    plant and the controller always rounded it; ``sinc(x)`` is exactly ``sin(x) / x``.
+    """
     if -1e-4 < x < 1e-4:
-        return 1.0 - x * x / 6.0
-    return math.sin(x) / x
+        return scale * (1.0 - x * x / 6.0)
+    return scale * math.sin(x) / x
+
+
+def footprint_corners(pose: Any, length: float, width: float) -> np.ndarray:
+    """Corners of a ``length`` x ``width`` rectangle centred on ``pose``, aligned with it.
+
+    Parameters
+    ----------
+    pose : (3,) array_like
+        ``(x, y, theta)`` in [m, m, rad].
+    length, width : float
+        Along and across the heading, in [m].
+
+    Returns
+    -------
+    np.ndarray
+        (4, 2) corners in [m], counter-clockwise from the front-right corner.
+    """
+    hl, hw = 0.5 * length, 0.5 * width
+    return body_to_world(np.array([[hl, -hw], [hl, hw], [-hl, hw], [-hl, -hw]]), pose)
+
+
+def body_to_world(body: np.ndarray, pose: Any) -> np.ndarray:
+    """Points (n, 2) in the body frame of ``pose`` (3,) [m, m, rad] as world points [m]."""
+    x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+    c, s = math.cos(th), math.sin(th)
+    rot = np.array([[c, s], [-s, c]])  # row vectors: p_world = p_body @ R(theta)^T
+    return body @ rot + np.array([x, y])
 
 
 def arc_displacement(
@@ -109,7 +143,7 @@ def arc_displacement(
         Displacement in the world frame in [m, m, rad].
     """
     half = 0.5 * omega * dt
-    chord = v * dt * _sinc(half)
+    chord = v * dt * sinc(half)
     phi = theta + half
     return chord * math.cos(phi), chord * math.sin(phi), omega * dt
 
@@ -140,10 +174,7 @@ def _advance(
     elif w_cmd < -w_max:
         w_cmd = -w_max
     half = 0.5 * w_cmd * dt
-    if -1e-4 < half < 1e-4:
-        chord = v_cmd * dt * (1.0 - half * half / 6.0)
-    else:
-        chord = v_cmd * dt * math.sin(half) / half
+    chord = sinc(half, v_cmd * dt)
     phi = th + half
     return (x + chord * math.cos(phi), y + chord * math.sin(phi), th + 2.0 * half,
             v_cmd, w_cmd)
@@ -169,9 +200,6 @@ class Unicycle:
 
     def __init__(self, params: PlatformParams) -> None:
         self.params = params
-        hl, hw = 0.5 * params.length, 0.5 * params.width
-        # Counter-clockwise from the front-right corner, in the body frame [m].
-        self._corners = np.array([[hl, -hw], [hl, hw], [-hl, hw], [-hl, -hw]])
         bl, bw = 0.5 * params.wheel_base, 0.5 * params.wheel_track
         self._wheels = np.array([[bl, -bw], [bl, bw], [-bl, bw], [-bl, -bw]])
 
@@ -203,12 +231,6 @@ class Unicycle:
         )
         return UnicycleState(x, y, th, v, w)
 
-    def _to_world(self, body: np.ndarray, pose: Any) -> np.ndarray:
-        x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
-        c, s = math.cos(th), math.sin(th)
-        rot = np.array([[c, s], [-s, c]])  # row vectors: p_world = p_body @ R(theta)^T
-        return body @ rot + np.array([x, y])
-
     def footprint(self, pose: Any) -> np.ndarray:
         """Corners of the rectangular footprint at ``pose`` (3,) [m, m, rad].
 
@@ -218,7 +240,7 @@ class Unicycle:
             (4, 2) corners in [m], counter-clockwise from the front-right: the rectangle
             ``length`` x ``width`` centred on the reference point, aligned with the heading.
         """
-        return self._to_world(self._corners, pose)
+        return footprint_corners(pose, self.params.length, self.params.width)
 
     def wheel_points(self, pose: Any) -> np.ndarray:
         """Wheel contact points at ``pose`` (3,) [m, m, rad].
@@ -229,7 +251,7 @@ class Unicycle:
             (4, 2) points in [m], at ``(+-wheel_base / 2, +-wheel_track / 2)`` in the body
             frame, in the footprint's order (front-right, front-left, rear-left, rear-right).
         """
-        return self._to_world(self._wheels, pose)
+        return body_to_world(self._wheels, pose)
 
     def fell(self, world: WorldLike, pose: Any) -> str | None:
         """Id of the hole the platform falls into at ``pose``, or None.
