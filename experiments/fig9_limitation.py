@@ -25,7 +25,8 @@ from typing import Any
 import numpy as np
 
 from mpcshare import plotting
-from mpcshare.runner import run_scenario, run_trial
+from mpcshare.markdown import dict_table
+from mpcshare.runner import describe, run_scenario, run_trial
 from mpcshare.sweep.study import wilson_interval
 
 SCENARIO = "paper-limitation"
@@ -119,20 +120,9 @@ class _Jobs:
         return out
 
 
-def _end(s: dict[str, Any]) -> str:
-    return s["termination"] + (f" ({s['hit']})" if "hit" in s else "")
-
-
 def _count(summaries: Sequence[dict[str, Any]]) -> str:
-    c = Counter(_end(s) for s in summaries)
+    c = Counter(describe(s) for s in summaries)
     return ", ".join(f"{v} {k}" for k, v in sorted(c.items(), key=lambda kv: -kv[1]))
-
-
-def _md(rows: list[dict[str, Any]]) -> str:
-    cols = list(rows[0])
-    out = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    out += ["| " + " | ".join(str(r[c]) for c in cols) + " |" for r in rows]
-    return "\n".join(out)
 
 
 def _rate(k: int, n: int) -> str:
@@ -207,8 +197,8 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
         return "left" if y.max() > -y.min() else "right"
 
     fig = plotting.plot_runs_and_outcome_maps(
-        [(f"paper's scheme (VFH, mu_h = 0, Riccati M = 1): {_end(paper_s)}", paper_res),
-         (f"ours (VFH+, mu_h = 5 on the stick's direction): {_end(ours_s)}", ours_res)],
+        [(f"paper's scheme (VFH, mu_h = 0, Riccati M = 1): {describe(paper_s)}", paper_res),
+         (f"ours (VFH+, mu_h = 5 on the stick's direction): {describe(ours_s)}", ours_res)],
         [(f"paper's scheme, {n_mc} draws", [d["edge"] for d in draws],
           [d["avoid_turn"] for d in draws], [mc[(i, "paper")]["termination"]
                                              for i in range(n_mc)]),
@@ -246,12 +236,12 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     claims = [
         {"claim": "sec. 2.4: with the paper's scheme the ANM steers left round C, into the "
                   "danger H",
-         "measured": f"seed 0: {_end(paper_s)}, went {side(paper_res)}; "
+         "measured": f"seed 0: {describe(paper_s)}, went {side(paper_res)}; "
                      f"{on_seeds}: {_count(paper_abl)}",
          "holds": paper_s["termination"] == "fall" and paper_s.get("hit") == "H"
                   and side(paper_res) == "left"},
         {"claim": "ours (VFH+, mu_h = 5 on the stick's direction) reaches E",
-         "measured": f"seed 0: {_end(ours_s)}, went {side(ours_res)}; "
+         "measured": f"seed 0: {describe(ours_s)}, went {side(ours_res)}; "
                      f"{on_seeds}: {_count(ours_abl)}",
          "holds": ours_s["termination"] == "goal"},
         {"claim": "the clearance constraints alone cannot keep the platform out of H "
@@ -294,10 +284,11 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
         "",
         f"**Ablation on the built-in scenario** ({on_seeds}, collaborative "
         "mode; the ANM alone: "
-        f"{_end(r[('alone', 'anm')])}, the human alone: {_end(r[('alone', 'human')])}):",
+        f"{describe(r[('alone', 'anm')])}, the human alone: {describe(r[('alone', 'human')])}):",
         "",
-        _md([{"settings": name, "outcomes": _count(abl[name]),
-              "reached E": f"{goals(abl[name])}/{n_seeds}"} for name, _ in ABLATION]),
+        dict_table([{"settings": name, "outcomes": _count(abl[name]),
+                     "reached E": f"{goals(abl[name])}/{n_seeds}"} for name, _ in ABLATION],
+                   cell=str),
         "",
     ]
     if not quick:
@@ -307,8 +298,8 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
             "claim": "ours keeps the paper's outcomes: paper-obstacles (human alone hits C, "
                      "ANM alone falls into B, collaboration reaches E) and paper-doorway "
                      "(10 of 10 trials pass)",
-            "measured": f"human {_end(obs['human'])}, ANM {_end(obs['anm'])}, collaboration "
-                        f"{_end(obs['collaborative'])} (min clearance "
+            "measured": f"human {describe(obs['human'])}, ANM {describe(obs['anm'])}, "
+                        f"collaboration {describe(obs['collaborative'])} (min clearance "
                         f"{obs['collaborative']['min_clearance_m']:.3f} m); doorway "
                         f"{goals(door)}/10",
             "holds": (obs["human"]["termination"] == "collision" and obs["human"].get("hit") == "C"
@@ -323,10 +314,10 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
             "corner into C (the mediator's straight corridor does not see a turning "
             "footprint). mu_human = 5 (VFH+'s own target weight) is inside the window:",
             "",
-            _md([{"mu_human": f"{mu:g}",
-                  "paper-limitation": _count([r[("mu", mu, "lim", s)] for s in range(3)]),
-                  "paper-obstacles": _count([r[("mu", mu, "obs", s)] for s in range(3)])}
-                 for mu in MU_SWEEP]),
+            dict_table([{"mu_human": f"{mu:g}",
+                         "paper-limitation": _count([r[("mu", mu, "lim", s)] for s in range(3)]),
+                         "paper-obstacles": _count([r[("mu", mu, "obs", s)] for s in range(3)])}
+                        for mu in MU_SWEEP], cell=str),
             "",
         ]
     text += [

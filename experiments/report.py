@@ -12,21 +12,8 @@ from pathlib import Path
 from typing import Any
 
 from mpcshare import __version__
-from mpcshare.runner import atomic_write_text
-
-
-def _md_table(rows: list[dict[str, Any]]) -> str:
-    if not rows:
-        return ""
-    cols = list(rows[0])
-    out = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    for r in rows:
-        cells = []
-        for c in cols:
-            v = r.get(c, "")
-            cells.append(f"{v:.3g}" if isinstance(v, float) else str(v))
-        out.append("| " + " | ".join(cells) + " |")
-    return "\n".join(out)
+from mpcshare.atomic import atomic_write_text
+from mpcshare.markdown import dict_table
 
 
 def write_readme(out_dir: Path, sections: list[dict[str, Any]], quick: bool = False) -> None:
@@ -53,7 +40,7 @@ def write_readme(out_dir: Path, sections: list[dict[str, Any]], quick: bool = Fa
                 lines.append(f"| {c['claim']} | {c['measured']} | {holds} |")
             lines.append("")
         if s.get("table"):
-            lines += [_md_table(s["table"]), ""]
+            lines += [dict_table(s["table"]), ""]
     studies = sorted((Path(out_dir) / "studies").glob("*.md"))
     if studies:
         lines += ["# Studies", "",

@@ -29,7 +29,8 @@ from typing import Any
 import numpy as np
 
 from mpcshare import plotting
-from mpcshare.runner import atomic_write_text, simulate
+from mpcshare.atomic import atomic_write_text
+from mpcshare.runner import simulate
 from mpcshare.sweep import Sweep, load_spec
 from mpcshare.sweep.study import (
     md_table,

@@ -40,7 +40,8 @@ import numpy as np
 
 from mpcshare import plotting
 from mpcshare._angles import wrap_angle
-from mpcshare.runner import atomic_write_text, simulate
+from mpcshare.atomic import atomic_write_text
+from mpcshare.runner import simulate
 from mpcshare.safety.faults import FAULT_KINDS, TIME_TOL
 from mpcshare.scenario import load_scenario
 from mpcshare.sweep import Sweep, load_spec

@@ -31,7 +31,8 @@ import numpy as np
 
 from mpcshare import plotting
 from mpcshare._angles import wrap_angle
-from mpcshare.runner import atomic_write_text, simulate
+from mpcshare.atomic import atomic_write_text
+from mpcshare.runner import simulate
 from mpcshare.sweep import Sweep, load_spec
 from mpcshare.sweep.study import md_table, run_study_sweep, store_timing, timing_text
 

@@ -39,8 +39,9 @@ import numpy as np
 from scipy import signal
 
 from mpcshare import plotting
+from mpcshare.atomic import atomic_write_text
 from mpcshare.loop import RunResult
-from mpcshare.runner import atomic_write_text, simulate
+from mpcshare.runner import simulate
 from mpcshare.sequencer import Sequencer
 from mpcshare.sweep import Sweep, load_spec
 from mpcshare.sweep.study import md_table, run_study_sweep, store_timing, timing_text

@@ -29,14 +29,13 @@ from mpcshare._angles import wrap_angle
 from mpcshare.deliberative import DeliberativeLayer
 from mpcshare.execution import ExecutionLayer, UnicycleState
 from mpcshare.human import HumanInput, HumanModel, HumanSource, arc_increment, joystick_to_command
+from mpcshare.modes import MODES
 from mpcshare.safety.faults import FaultInjector
 from mpcshare.safety.protective import SAMPLE_SUBSTEPS, ProtectiveField
 from mpcshare.safety.supervisor import SafetySupervisor, limit_increment
 from mpcshare.scenario import Scenario
 from mpcshare.sequencer import Sequencer
 from mpcshare.world import Laser, World
-
-MODES = ("collaborative", "human", "anm")
 
 
 @dataclass(frozen=True)

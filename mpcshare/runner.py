@@ -1,29 +1,24 @@
-"""Runs as a user sees them: ``mpcshare run``, ``mpcshare figures`` and :func:`run_trial`.
+"""A run and what it leaves: :func:`simulate`, :func:`summarize`, ``trace.csv``, ``summary.json``.
 
-``mpcshare run SCENARIO --out DIR`` writes ``DIR/trace.csv`` (one row per step, the columns
-of :class:`~mpcshare.loop.StepRecord`) and ``DIR/summary.json`` (:func:`summarize`). Both are
-written to a temporary file in DIR and renamed, so an interrupted run leaves either no
-output or a complete one.
+``mpcshare run SCENARIO --out DIR`` (:mod:`mpcshare.cli.run`) writes ``DIR/trace.csv`` (one
+row per step, the columns of :class:`~mpcshare.loop.StepRecord`) and ``DIR/summary.json``
+(:func:`summarize`) with :func:`write_outputs`, whole or not at all
+(:mod:`mpcshare.atomic`). :func:`run_trial` is a sweep's unit: one run's summary.
 """
 
 from __future__ import annotations
 
-import argparse
 import csv
-import importlib.util
 import io
 import json
 import math
-import os
-import sys
-import tempfile
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from mpcshare.atomic import atomic_write_files
 from mpcshare.errors import InputError
 from mpcshare.loop import MODES, TRACE_COLUMNS, Loop, RunResult, make_loop
 from mpcshare.scenario import load_scenario
@@ -128,42 +123,6 @@ def run_trial(
     return simulate(scenario, mode, seed, overrides, backend, horizon)[2]
 
 
-class OutputError(OSError):
-    """Writing an output file failed; ``filename`` is the file that was being written."""
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def _write_temp(path: Path, text: str) -> str:
-    """Write ``text`` to a new temporary file beside ``path``; return its name."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        os.fchmod(fd, 0o666 & ~_umask())  # the mode open() would give, not mkstemp's 0600
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return tmp
-
-
-def atomic_write_text(path: str | Path, text: str) -> None:
-    """Write a file whole or not at all (a temporary file in the same folder, renamed)."""
-    path = Path(path)
-    tmp = _write_temp(path, text)
-    try:
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def trace_csv(res: RunResult) -> str:
     """The run's records as CSV text with a header of :data:`TRACE_COLUMNS`."""
     buf = io.StringIO()
@@ -190,101 +149,16 @@ def write_outputs(out_dir: str | Path, res: RunResult, summary: dict[str, Any]) 
     Both are written to temporary files first; then the old summary is removed, the trace
     renamed into place and the summary last: ``summary.json`` is the commit marker, so a
     folder never holds a summary that does not belong to its trace. A failing write
-    (disk full, read-only folder) raises :class:`OutputError` (an OSError naming the file).
+    (disk full, read-only folder) raises :class:`~mpcshare.atomic.OutputError` (an OSError
+    naming the file).
     """
     out = Path(out_dir)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise InputError(str(out_dir), "--out", f"cannot create folder: {e.strerror}") from None
-    trace_path, summary_path = out / "trace.csv", out / "summary.json"
-    tmps: list[str] = []
-    current = trace_path
-    try:
-        tmps.append(_write_temp(trace_path, trace_csv(res)))
-        current = summary_path
-        tmps.append(_write_temp(summary_path, json.dumps(summary, indent=2) + "\n"))
-        summary_path.unlink(missing_ok=True)
-        current = trace_path
-        os.replace(tmps[0], trace_path)
-        current = summary_path
-        os.replace(tmps[1], summary_path)
-    except OSError as e:
-        raise OutputError(e.errno, e.strerror or str(e), str(current)) from None
-    finally:
-        for t in tmps:
-            Path(t).unlink(missing_ok=True)
-
-
-def cli_run(args: argparse.Namespace) -> int:
-    """``mpcshare run``: one run, its trace and summary; a collision is an outcome (exit 0)."""
-    if args.horizon is not None and args.horizon < 1:
-        raise InputError("argument", "--horizon", "must be >= 1")
-    loop, res, summary = simulate(
-        args.scenario, args.mode, args.seed, args.overrides, args.backend, args.horizon
-    )
-    try:
-        write_outputs(args.out, res, summary)
-    except OutputError as e:
-        raise InputError(str(e.filename), "--out", e.strerror or "cannot write") from None
-    if getattr(args, "animate", False):
-        from mpcshare import plotting
-
-        plotting.animate_run(res, Path(args.out) / "run.gif")
-    s = summary
-    print(
-        f"{s['scenario']} [{s['mode']}, seed {s['seed']}]: {s['termination']}"
-        f"{' (' + s['hit'] + ')' if 'hit' in s else ''} after {s['steps']} steps"
-        f" ({s['sim_time_s']:.1f} s simulated in {s['wall_time_s']:.2f} s);"
-        f" max alpha {s['max_alpha']:.2f}; outputs in {args.out}"
-    )
-    return 0
-
-
-def find_experiments_dir() -> Path:
-    """The repository's ``experiments/`` folder (next to the package, or in the cwd)."""
-    here = Path(__file__).resolve().parent.parent / "experiments"
-    for cand in (Path.cwd() / "experiments", here):
-        if cand.is_dir() and any(cand.glob("fig*.py")):
-            return cand
-    raise InputError("experiments", "(folder)", "no experiments/ folder with fig*.py found "
-                     "(run from the repository, or install it editable)")
-
-
-def load_experiment(path: Path) -> Any:
-    """Import one experiment script by path (they are scripts, not a package)."""
-    spec = importlib.util.spec_from_file_location(f"mpcshare_experiment_{path.stem}", path)
-    if spec is None or spec.loader is None:
-        raise InputError(str(path), "(file)", "cannot import")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def cli_figures(args: argparse.Namespace) -> int:
-    """``mpcshare figures``: run every ``experiments/fig*.py`` and write figures/README.md."""
-    exp_dir = find_experiments_dir()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    scripts = sorted(exp_dir.glob("fig*.py"))
-    if args.only:
-        scripts = [p for p in scripts if any(o in p.stem for o in args.only)]
-        if not scripts:
-            raise InputError("argument", "--only", f"no experiment matches {args.only}")
-    sections = []
-    t0 = time.perf_counter()
-    for p in scripts:
-        t1 = time.perf_counter()
-        mod = load_experiment(p)
-        section = mod.main(out, quick=bool(getattr(args, "quick", False)))
-        dt = time.perf_counter() - t1
-        print(f"{p.stem}: {dt:.1f} s", file=sys.stderr)
-        if section:
-            sections.append(section)
-    report = load_experiment(exp_dir / "report.py")
-    report.write_readme(out, sections, quick=bool(getattr(args, "quick", False)))
-    print(f"figures written to {out}/ in {time.perf_counter() - t0:.1f} s")
-    return 0
+    atomic_write_files([(out / "trace.csv", trace_csv(res)),
+                        (out / "summary.json", json.dumps(summary, indent=2) + "\n")])
 
 
 def run_scenario(
@@ -297,10 +171,15 @@ def run_scenario(
 
 def summary_row(s: dict[str, Any]) -> dict[str, Any]:
     """The columns of a summary shown in figures/README.md tables."""
-    hit = f" ({s['hit']})" if "hit" in s else ""
     return {
-        "mode": s["mode"], "seed": s["seed"], "termination": s["termination"] + hit,
+        "mode": s["mode"], "seed": s["seed"], "termination": describe(s),
         "steps": s["steps"], "sim time [s]": s["sim_time_s"], "path [m]": s["path_length_m"],
         "min clearance [m]": s["min_clearance_m"], "mean alpha": s["mean_alpha"],
         "max alpha": s["max_alpha"], "correction fraction": s["correction_fraction"],
     }
+
+
+def describe(summary: dict[str, Any]) -> str:
+    """How a run ended, as people read it: ``collision (C)``, ``goal``, ``fall (B)``."""
+    hit = summary.get("hit")
+    return summary["termination"] + (f" ({hit})" if hit is not None else "")

@@ -353,7 +353,7 @@ def keys_markdown() -> str:
     for key, _ in override_keys():
         sec, _, rest = key.partition(".")
         groups.setdefault(sec if rest else "(top)", []).append(rest or key)
-    lines = ["| section | keys |", "|---|---|"]
-    for sec, keys in groups.items():
-        lines.append(f"| `{sec}` | " + ", ".join(f"`{k}`" for k in keys) + " |")
-    return "\n".join(lines)
+    from mpcshare.markdown import md_table
+
+    rows = ([f"`{sec}`", ", ".join(f"`{k}`" for k in keys)] for sec, keys in groups.items())
+    return md_table(["section", "keys"], rows, cell=str)

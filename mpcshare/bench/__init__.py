@@ -7,11 +7,7 @@ compare ratios measured in one run, not figures from different runs.
 
 from __future__ import annotations
 
-import argparse
 import importlib
-import json
-import os
-import platform
 import sys
 import time
 from collections.abc import Callable
@@ -45,38 +41,24 @@ def row(name: str, median_us: float, p99_us: float, backend: str | None = None,
 
 def format_table(rows: list[dict[str, Any]]) -> str:
     """The rows as a Markdown table."""
-    head = "| name | backend | M | constrained | median [us] | p99 [us] |"
-    lines = [head, "|---|---|---|---|---:|---:|"]
-    for r in rows:
-        cells = [r["name"], r.get("backend") or "", "" if r.get("M") is None else str(r["M"]),
-                 "" if r.get("constrained") is None else ("yes" if r["constrained"] else "no"),
-                 f"{r['median_us']:.1f}", f"{r['p99_us']:.1f}"]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+    from mpcshare.markdown import md_table
+
+    cells = [[r["name"], r.get("backend") or "", "" if r.get("M") is None else str(r["M"]),
+              "" if r.get("constrained") is None else ("yes" if r["constrained"] else "no"),
+              f"{r['median_us']:.1f}", f"{r['p99_us']:.1f}"] for r in rows]
+    return md_table(["name", "backend", "M", "constrained", "median [us]", "p99 [us]"], cells,
+                    cell=str, align="llllrr")
 
 
-def cli_bench(args: argparse.Namespace) -> int:
-    """Run the benchmark sections, print a table, optionally write ``--json``."""
-    from mpcshare.errors import InputError
-
-    wanted = args.only or list(SECTIONS)
-    for w in wanted:
-        if w not in SECTIONS:
-            raise InputError("argument", "--only", f"unknown section {w!r} ({', '.join(SECTIONS)})")
+def run_sections(sections: list[str], quick: bool) -> list[dict[str, Any]]:
+    """The rows of the named sections (one unavailable for want of an extra is skipped)."""
     rows: list[dict[str, Any]] = []
-    for name in wanted:
+    for name in sections:
         try:
             mod = importlib.import_module(f"mpcshare.bench.{name}")
         except ImportError as e:
             print(f"bench: section {name} unavailable: {e}", file=sys.stderr)
             continue
         print(f"bench: {name} ...", file=sys.stderr, flush=True)
-        rows.extend(mod.run(bool(args.quick)))
-    print(f"# mpcshare bench ({platform.node()}, {os.cpu_count()} cores,"
-          f" python {platform.python_version()}{', quick' if args.quick else ''})")
-    print(format_table(rows))
-    if args.json:
-        from mpcshare.runner import atomic_write_text
-
-        atomic_write_text(args.json, json.dumps(rows, indent=2) + "\n")
-    return 0
+        rows.extend(mod.run(bool(quick)))
+    return rows

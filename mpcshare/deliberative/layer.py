@@ -11,9 +11,9 @@ from mpcshare.deliberative.anm import ANMOutput, AutonomousNavigationModule
 from mpcshare.deliberative.mediator import NO_MOTION, Mediator, MediatorOutput
 from mpcshare.deliberative.params import ANMParams, MediatorParams
 from mpcshare.execution.params import PlatformParams
+from mpcshare.execution.plant import sinc
+from mpcshare.modes import MODES
 from mpcshare.world.scan import LaserScan
-
-MODES = ("collaborative", "human", "anm")
 
 
 @dataclass(slots=True)
@@ -124,9 +124,8 @@ class DeliberativeLayer:
         T = self.T
         chord = math.hypot(uh[0], uh[1])
         half = 0.5 * float(uh[2])
-        sinc = math.sin(half) / half if abs(half) > 1e-9 else 1.0
         forward = uh[0] * math.cos(theta + half) + uh[1] * math.sin(theta + half)
-        v = math.copysign(chord / (T * sinc), forward)
+        v = math.copysign(chord / (T * sinc(half)), forward)
         w = float(uh[2]) / T
         pl = self.anm.platform
         return float(theta) + math.atan2(w / pl.omega_max, v / pl.v_max)

@@ -21,7 +21,6 @@ scripted one needs no keyboard), with or without a window and real-time pacing.
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import time
@@ -34,7 +33,7 @@ import numpy as np
 
 from mpcshare.errors import InputError
 from mpcshare.loop import MODES, Loop, RunResult, StepRecord, make_loop
-from mpcshare.runner import summarize, write_outputs
+from mpcshare.runner import summarize
 from mpcshare.scenario import load_scenario
 
 from .record import (
@@ -54,8 +53,6 @@ __all__ = [
     "DriveResult",
     "ReplaySource",
     "Session",
-    "cli_drive",
-    "cli_replay",
     "compare_traces",
     "drive_session",
     "open_window",
@@ -302,74 +299,3 @@ def _hold(pg: Any) -> None:
                     pg.K_ESCAPE, pg.K_RETURN, pg.K_KP_ENTER, pg.K_SPACE)):
                 return
         clock.tick(30)
-
-
-def _pick_source(args: argparse.Namespace, deadzone: float) -> Any:
-    from .joystick import JoystickSource, KeyboardSource, import_pygame
-
-    if getattr(args, "joystick", None) is not None:
-        return JoystickSource.open(int(args.joystick), deadzone=deadzone)
-    if getattr(args, "keyboard", False):
-        return KeyboardSource()
-    pg = import_pygame()
-    try:
-        pg.joystick.init()
-        n = pg.joystick.get_count()
-    except pg.error:
-        n = 0
-    if n > 0:
-        return JoystickSource.open(0, deadzone=deadzone)
-    return KeyboardSource()
-
-
-def cli_drive(args: argparse.Namespace) -> int:
-    """``mpcshare drive``: drive a scenario with a joystick or the keyboard."""
-    overrides = list(getattr(args, "overrides", []) or [])
-    mode = getattr(args, "mode", None) or "collaborative"
-    seed = int(getattr(args, "seed", 0) or 0)
-    steps = getattr(args, "steps", None)
-    if steps is not None and steps < 0:
-        raise InputError("argument", "--steps", "must be >= 0")
-    if args.record is not None:
-        check_writable(args.record)
-    sc = load_scenario(args.scenario, overrides)  # bad scenario: an error before any device
-    source = _pick_source(args, deadzone=sc.human.deadzone)
-    out = drive_session(
-        args.scenario, source, overrides=overrides, mode=mode, seed=seed,
-        backend=getattr(args, "backend", None), horizon=getattr(args, "horizon", None),
-        steps=steps, record=args.record, window=True, realtime=True, hold=steps is None,
-    )
-    s = out.summary
-    rt = out.realtime()
-    pace = (f"; real time: mean period {1e3 * rt['mean_period_s']:.1f} ms for T = "
-            f"{1e3 * sc.sim.T:.0f} ms, {rt['late_steps']} late steps"
-            if rt["mean_period_s"] is not None else "")
-    rec = f"; recording in {args.record}" if args.record else ""
-    print(f"{s['scenario']} [{s['mode']}, seed {s['seed']}, {out.header['source']}]: "
-          f"{s['termination']}{' (' + s['hit'] + ')' if 'hit' in s else ''} after "
-          f"{s['steps']} steps ({s['sim_time_s']:.1f} s){pace}{rec}")
-    return 0
-
-
-def cli_replay(args: argparse.Namespace) -> int:
-    """``mpcshare replay FILE --out DIR``: re-run a recorded session; write run's outputs."""
-    session = read_session(args.file)
-    loop, res, summary = replay_session(session, str(args.file))
-    write_outputs(args.out, res, summary)
-    from mpcshare.runner import trace_csv
-
-    diff = compare_traces(session.trace_csv, trace_csv(res))
-    s = summary
-    head = (f"replay of {args.file}: {s['scenario']} [{s['mode']}, seed {s['seed']}]: "
-            f"{s['termination']}{' (' + s['hit'] + ')' if 'hit' in s else ''} after "
-            f"{s['steps']} steps")
-    if diff is None and res.termination == session.termination:
-        print(f"{head}; matches the recording step for step (every column but solve_us); "
-              f"outputs in {args.out}")
-    else:
-        why = diff or (f"termination {res.termination!r}, recorded {session.termination!r}")
-        print(f"warning: {args.file}: replay differs from the recording: {why} "
-              f"(recorded with mpcshare {session.header.get('mpcshare_version')})",
-              file=sys.stderr)
-        print(f"{head}; outputs in {args.out}")
-    return 0

@@ -54,10 +54,11 @@ from typing import Any
 
 import numpy as np
 
+from mpcshare.atomic import atomic_write_text
 from mpcshare.errors import InputError
 from mpcshare.human import HumanInput
 from mpcshare.loop import Loop, RunResult, StepRecord, make_loop
-from mpcshare.runner import atomic_write_text, summarize, trace_csv
+from mpcshare.runner import summarize, trace_csv
 from mpcshare.scenario import Scenario, scenario_from_dict
 
 SESSION_FORMAT = "mpcshare-session"

@@ -50,12 +50,13 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from mpcshare.errors import InputError
+from mpcshare.modes import Mode
 from mpcshare.scenario import (
     builtin_scenarios,
     load_scenario,
@@ -63,9 +64,6 @@ from mpcshare.scenario import (
     read_toml,
     validation_to_input_error,
 )
-
-Mode = Literal["collaborative", "human", "anm"]
-MODES: tuple[str, ...] = ("collaborative", "human", "anm")
 
 #: The trial function a spec runs unless it names another (``module:function``).
 DEFAULT_TRIAL = "mpcshare.runner:run_trial"

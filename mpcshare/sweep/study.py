@@ -10,11 +10,12 @@ from __future__ import annotations
 import concurrent.futures as cf
 import math
 import multiprocessing
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from datetime import datetime
 from pathlib import Path
 from typing import Any
 
+from mpcshare.markdown import fmt_value, md_table
 from mpcshare.sweep.executor import default_window, run_sweep, trial_fn_name
 from mpcshare.sweep.spec import Sweep
 from mpcshare.sweep.store import Store
@@ -65,20 +66,6 @@ def timing_text(total: int, run: int, skipped: int, failed: int, span: float, wo
             f"process{'es' if workers != 1 else ''} (first trial's start to last trial's "
             f"finish, from the store); this invocation ran {run} of them ({skipped} taken "
             f"from the store) and took {elapsed:.0f} s, figures included")
-
-
-def fmt_value(v: Any, digits: int = 3) -> str:
-    """A table cell: floats to ``digits`` significant digits, NaN as ``-``."""
-    if isinstance(v, float):
-        return "-" if math.isnan(v) else f"{v:.{digits}g}"
-    return str(v)
-
-
-def md_table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
-    """A Markdown table; floats to 3 significant digits, NaN as ``-``."""
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    out += ["| " + " | ".join(fmt_value(v) for v in r) + " |" for r in rows]
-    return "\n".join(out)
 
 
 #: The standard normal's 97.5 % quantile (a two-sided 95 % interval).

@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mpcshare.runner import load_experiment, run_scenario
+from mpcshare.cli.figures import load_experiment
+from mpcshare.runner import run_scenario
 from mpcshare.scenario import load_scenario
 from mpcshare.sweep.study import Z95, wilson_interval
 from mpcshare.world.obstacles import Hole, Polygon

@@ -170,14 +170,14 @@ class _DiskFull:
 
 @pytest.mark.parametrize("target", ["trace.csv", "summary.json"])
 def test_a_write_failing_midway_leaves_the_previous_file_intact(tmp_path, monkeypatch, target):
-    from mpcshare import runner
+    from mpcshare import atomic, runner
 
     out = tmp_path / "o"
     res, summary = _res_and_summary(1.0)
     runner.write_outputs(out, res, summary)
     before = (out / target).read_bytes()
     res2, summary2 = _res_and_summary(2.0)
-    monkeypatch.setattr(runner.os, "fdopen", _DiskFull(os.fdopen, f".{target}."))
+    monkeypatch.setattr(atomic.os, "fdopen", _DiskFull(os.fdopen, f".{target}."))
     with pytest.raises(OSError):
         runner.write_outputs(out, res2, summary2)
     monkeypatch.undo()
@@ -186,12 +186,12 @@ def test_a_write_failing_midway_leaves_the_previous_file_intact(tmp_path, monkey
 
 
 def test_a_failed_summary_write_does_not_leave_a_mismatched_pair(tmp_path, monkeypatch):
-    from mpcshare import runner
+    from mpcshare import atomic, runner
 
     out = tmp_path / "o"
     runner.write_outputs(out, *_res_and_summary(1.0))
     res2, summary2 = _res_and_summary(2.0)
-    monkeypatch.setattr(runner.os, "fdopen", _DiskFull(os.fdopen, ".summary.json."))
+    monkeypatch.setattr(atomic.os, "fdopen", _DiskFull(os.fdopen, ".summary.json."))
     with pytest.raises(OSError):
         runner.write_outputs(out, res2, summary2)
     monkeypatch.undo()

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 from scipy import stats
 
-from mpcshare.runner import load_experiment
+from mpcshare.cli.figures import load_experiment
 from mpcshare.sweep.study import wilson_interval
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from mpcshare.runner import load_experiment
+from mpcshare.cli.figures import load_experiment
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 STUDY = load_experiment(EXPERIMENTS / "study_sequencer.py")

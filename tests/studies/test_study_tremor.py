@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mpcshare.runner import load_experiment, simulate
+from mpcshare.cli.figures import load_experiment
+from mpcshare.runner import simulate
 from mpcshare.scenario import load_scenario
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"

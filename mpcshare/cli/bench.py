@@ -1,0 +1,38 @@
+"""``mpcshare bench``: benchmark the layers and the sequencer backends (:mod:`mpcshare.bench`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+from typing import Any
+
+
+def add_parser(sub: Any) -> argparse.ArgumentParser:
+    """Add ``bench`` to the subcommands."""
+    sp = sub.add_parser("bench", help="benchmark the layers and the sequencer backends")
+    sp.add_argument("--quick", action="store_true")
+    sp.add_argument("--json", default=None, metavar="FILE")
+    sp.add_argument("--only", action="append", default=None,
+                    help="sections: world, execution, human, deliberative, sequencer, loop")
+    return sp
+
+
+def handle(args: argparse.Namespace) -> int:
+    """Run the benchmark sections, print a table, optionally write ``--json``."""
+    from mpcshare.atomic import atomic_write_text
+    from mpcshare.bench import SECTIONS, format_table, run_sections
+    from mpcshare.errors import InputError
+
+    wanted = args.only or list(SECTIONS)
+    for w in wanted:
+        if w not in SECTIONS:
+            raise InputError("argument", "--only", f"unknown section {w!r} ({', '.join(SECTIONS)})")
+    rows = run_sections(wanted, bool(args.quick))
+    print(f"# mpcshare bench ({platform.node()}, {os.cpu_count()} cores,"
+          f" python {platform.python_version()}{', quick' if args.quick else ''})")
+    print(format_table(rows))
+    if args.json:
+        atomic_write_text(args.json, json.dumps(rows, indent=2) + "\n")
+    return 0

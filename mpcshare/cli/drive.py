@@ -1,0 +1,72 @@
+"""``mpcshare drive``: drive a scenario yourself, joystick or keyboard (:mod:`mpcshare.drive`)."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from mpcshare.cli._common import add_run_args
+from mpcshare.errors import InputError
+
+
+def add_parser(sub: Any) -> argparse.ArgumentParser:
+    """Add ``drive`` to the subcommands."""
+    sp = sub.add_parser("drive", help="drive a scenario yourself (joystick or keyboard)")
+    add_run_args(sp)
+    g = sp.add_mutually_exclusive_group()
+    g.add_argument("--joystick", type=int, default=None, metavar="N")
+    g.add_argument("--keyboard", action="store_true")
+    sp.add_argument("--record", default=None, metavar="FILE")
+    sp.add_argument("--steps", type=int, default=None, help=argparse.SUPPRESS)
+    return sp
+
+
+def _pick_source(args: argparse.Namespace, deadzone: float) -> Any:
+    from mpcshare.drive.joystick import JoystickSource, KeyboardSource, import_pygame
+
+    if getattr(args, "joystick", None) is not None:
+        return JoystickSource.open(int(args.joystick), deadzone=deadzone)
+    if getattr(args, "keyboard", False):
+        return KeyboardSource()
+    pg = import_pygame()
+    try:
+        pg.joystick.init()
+        n = pg.joystick.get_count()
+    except pg.error:
+        n = 0
+    if n > 0:
+        return JoystickSource.open(0, deadzone=deadzone)
+    return KeyboardSource()
+
+
+def handle(args: argparse.Namespace) -> int:
+    """Drive a scenario with a joystick or the keyboard."""
+    from mpcshare.drive import drive_session
+    from mpcshare.drive.record import check_writable
+    from mpcshare.runner import describe
+    from mpcshare.scenario import load_scenario
+
+    overrides = list(getattr(args, "overrides", []) or [])
+    mode = getattr(args, "mode", None) or "collaborative"
+    seed = int(getattr(args, "seed", 0) or 0)
+    steps = getattr(args, "steps", None)
+    if steps is not None and steps < 0:
+        raise InputError("argument", "--steps", "must be >= 0")
+    if args.record is not None:
+        check_writable(args.record)
+    sc = load_scenario(args.scenario, overrides)  # bad scenario: an error before any device
+    source = _pick_source(args, deadzone=sc.human.deadzone)
+    out = drive_session(
+        args.scenario, source, overrides=overrides, mode=mode, seed=seed,
+        backend=getattr(args, "backend", None), horizon=getattr(args, "horizon", None),
+        steps=steps, record=args.record, window=True, realtime=True, hold=steps is None,
+    )
+    s = out.summary
+    rt = out.realtime()
+    pace = (f"; real time: mean period {1e3 * rt['mean_period_s']:.1f} ms for T = "
+            f"{1e3 * sc.sim.T:.0f} ms, {rt['late_steps']} late steps"
+            if rt["mean_period_s"] is not None else "")
+    rec = f"; recording in {args.record}" if args.record else ""
+    print(f"{s['scenario']} [{s['mode']}, seed {s['seed']}, {out.header['source']}]: "
+          f"{describe(s)} after {s['steps']} steps ({s['sim_time_s']:.1f} s){pace}{rec}")
+    return 0

@@ -1,0 +1,42 @@
+"""``mpcshare run``: one run of a scenario, its ``trace.csv`` and ``summary.json``."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from mpcshare.cli._common import add_run_args, write_run_outputs
+
+
+def add_parser(sub: Any) -> argparse.ArgumentParser:
+    """Add ``run`` to the subcommands."""
+    sp = sub.add_parser("run", help="run one scenario and write trace.csv and summary.json")
+    add_run_args(sp)
+    sp.add_argument("--out", required=True, help="output folder")
+    sp.add_argument("--animate", action="store_true", help="also write DIR/run.gif")
+    return sp
+
+
+def handle(args: argparse.Namespace) -> int:
+    """One run, its trace and summary; a collision is an outcome (exit 0)."""
+    from mpcshare.errors import InputError
+    from mpcshare.runner import describe, simulate
+
+    if args.horizon is not None and args.horizon < 1:
+        raise InputError("argument", "--horizon", "must be >= 1")
+    loop, res, summary = simulate(
+        args.scenario, args.mode, args.seed, args.overrides, args.backend, args.horizon
+    )
+    write_run_outputs(args.out, res, summary)
+    if getattr(args, "animate", False):
+        from mpcshare import plotting
+
+        plotting.animate_run(res, Path(args.out) / "run.gif")
+    s = summary
+    print(
+        f"{s['scenario']} [{s['mode']}, seed {s['seed']}]: {describe(s)} after {s['steps']} steps"
+        f" ({s['sim_time_s']:.1f} s simulated in {s['wall_time_s']:.2f} s);"
+        f" max alpha {s['max_alpha']:.2f}; outputs in {args.out}"
+    )
+    return 0

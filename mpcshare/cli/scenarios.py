@@ -1,0 +1,27 @@
+"""``mpcshare scenarios``: list the built-in scenarios, or every ``--set`` key."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+
+def add_parser(sub: Any) -> argparse.ArgumentParser:
+    """Add ``scenarios`` to the subcommands."""
+    sp = sub.add_parser("scenarios", help="list the built-in scenarios")
+    sp.add_argument("--keys", action="store_true", help="list every --set KEY instead")
+    return sp
+
+
+def handle(args: argparse.Namespace) -> int:
+    """Print one line per built-in scenario (or per override key with ``--keys``)."""
+    from mpcshare.scenario import builtin_scenarios, load_scenario, override_keys
+
+    if getattr(args, "keys", False):
+        for key, tp in override_keys():
+            print(f"{key:<40} {tp}")
+        return 0
+    for name in builtin_scenarios():
+        sc = load_scenario(name)
+        print(f"{name:<22} {sc.description}")
+    return 0
