@@ -310,6 +310,60 @@ def scenario_to_dict(sc: Scenario) -> dict[str, Any]:
     return sc.model_dump(mode="json")
 
 
+def scenario_to_toml(sc: Scenario, defaults: bool = False) -> str:
+    """The validated scenario as a scenario file: :func:`load_scenario` reads it back equal.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    defaults : bool
+        Write every key, defaults included (the file then pins today's defaults); by
+        default only the keys that differ from their defaults are written (obstacles and
+        faults whole), so that whatever supplies the defaults (a scheme, a newer version)
+        still does. A key whose value is None (an optional limit that is off) is left out
+        either way, which is what its default means.
+
+    Tables come as ``[section]``, obstacles and faults as ``[[obstacles]]`` / ``[[faults]]``.
+    """
+    from mpcshare.sweep.spec import toml_value  # the sweep layer builds on this module
+
+    lines = [f"# Written by mpcshare (scenario_to_toml) from scenario {sc.name!r}."]
+
+    def scalars(node: dict[str, Any]) -> None:
+        for k, v in node.items():
+            if v is None or isinstance(v, dict) or _is_table_list(v):
+                continue
+            lines.append(f"{k} = {toml_value(v)}")
+
+    def tables(node: dict[str, Any], prefix: str) -> None:
+        for k, v in node.items():
+            if isinstance(v, dict):
+                lines.extend(["", f"[{prefix}{k}]"])
+                scalars(v)
+                tables(v, f"{prefix}{k}.")
+            elif _is_table_list(v):
+                for item in v:
+                    lines.extend(["", f"[[{prefix}{k}]]"])
+                    scalars(item)
+                    tables(item, f"{prefix}{k}.")
+
+    doc = sc.model_dump(mode="json")
+    if not defaults:
+        full = doc
+        doc = sc.model_dump(mode="json", exclude_defaults=True)
+        for key in ("name", "goal", "obstacles", "faults"):
+            if full[key] != []:
+                doc[key] = full[key]
+    scalars(doc)
+    tables(doc, "")
+    return "\n".join(lines) + "\n"
+
+
+def _is_table_list(v: Any) -> bool:
+    return isinstance(v, list) and bool(v) and all(isinstance(x, dict) for x in v)
+
+
 def override_keys() -> list[tuple[str, str]]:
     """Every dotted key ``--set`` accepts, with its type, derived from the dataclasses.
 
