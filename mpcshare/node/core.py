@@ -25,7 +25,8 @@ What the node adds, and the loop does not need:
   whose ``ranges`` do not match its angles, a Joy without the configured axes, non-finite
   odometry. A NaN or infinite joystick axis is counted too, and handed on to the
   supervisor, which zeroes and latches it (a dropped sample would leave the previous
-  deflection in force until it went stale).
+  deflection in force until it went stale); a faulty sample is checked at the next tick
+  even if a good one came after it.
 * Before the first scan the scan is empty (``scan_empty``: brake); before the first joystick
   sample the stick is neutral, stamped at the start (``joystick_stale`` after the
   timeout); without odometry, or with odometry older than ``odom_timeout``, the command is
@@ -172,6 +173,7 @@ class SharedControlNode:
         self._scan: LaserScan | None = None
         self._scan_placed: LaserScan | None = None
         self._joy: HumanInput | None = None
+        self._joy_fault: HumanInput | None = None
         self._odom_t: list[float] = []
         self._odom: list[UnicycleState] = []
         #: Malformed messages rejected, by reason (e.g. ``scan_ranges``, ``joy_nan``).
@@ -239,8 +241,21 @@ class SharedControlNode:
             self._reject("joy_nan")
         inp = HumanInput(stamp - self.t0, self._axis(a_v, p.joy_linear_scale),
                          self._axis(a_w, p.joy_angular_scale), _finite(stamp))
-        self._joy = inp
+        self._take(inp)
         return _finite(a_v, a_w)
+
+    def _take(self, inp: HumanInput) -> None:
+        """Hold the latest sample, and the first faulty one since the last tick.
+
+        A sample the supervisor would fault on its own (a non-finite or out-of-range axis,
+        invalid) is what the next tick checks even if a good one followed it: a device
+        fault between two ticks must latch, not be overwritten unseen.
+        """
+        self._joy = inp
+        if self._joy_fault is None and not (
+                inp.valid and _finite(inp.v_axis, inp.omega_axis)
+                and abs(inp.v_axis) <= 1.0 and abs(inp.omega_axis) <= 1.0):
+            self._joy_fault = inp
 
     def on_cmd(self, v: float, omega: float, stamp: float) -> bool:
         """Take the human's command as a twist ([m/s], [rad/s]) instead of a joystick.
@@ -256,8 +271,8 @@ class SharedControlNode:
         ok = _finite(v, omega)
         if not ok:
             self._reject("cmd_nan")
-        self._joy = HumanInput(stamp - self.t0, v / pl.v_max, omega / pl.omega_max,
-                               _finite(stamp))
+        self._take(HumanInput(stamp - self.t0, v / pl.v_max, omega / pl.omega_max,
+                              _finite(stamp)))
         return ok
 
     def on_odom(self, pose: Sequence[float], twist: Sequence[float], stamp: float) -> bool:
@@ -353,7 +368,8 @@ class SharedControlNode:
 
         # Sensing, with any injected fault; the supervisor checks both inputs before use.
         scan = self.injector.scan(t, self._placed_scan(t))
-        raw = self._joy if self._joy is not None else HumanInput(0.0, 0.0, 0.0, True)
+        raw = self._joy_fault or self._joy or HumanInput(0.0, 0.0, 0.0, True)
+        self._joy_fault = None
         if self.mode == "anm":  # no human at the stick
             raw = HumanInput(t, 0.0, 0.0, True)
         verdict = self.supervisor.check(t, self.injector.human(t, raw), scan)

@@ -134,6 +134,17 @@ def test_switch_on_with_the_stick_deflected_gives_no_motion_until_neutral(doorwa
     assert node.status.fault == ""
 
 
+def test_a_faulty_sample_between_two_ticks_latches_even_if_a_good_one_follows(doorway):
+    node, rob = _started(doorway)
+    s = rob.sense()
+    feed(node, s, joy=False)
+    node.on_joy([0.0, math.inf], s.t - 0.05)
+    node.on_joy([0.0, 0.5], s.t)
+    node.tick(s.t)
+    assert "joystick_inf" in node.status.fault
+    assert node.record.uh_x == 0.0
+
+
 def test_nan_axes_are_counted_and_zeroed_and_latch_until_neutral(doorway):
     node, rob = _started(doorway)
     s = rob.sense()

@@ -1,0 +1,70 @@
+"""The ``mpcshare ros`` subcommands: ``node``, ``sim``, ``latency``."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+
+
+def strip_ros_args(argv: Sequence[str]) -> list[str]:
+    """The command line without ROS's own arguments (``name:=value`` remaps, ``__name:=``).
+
+    rospy reads those from ``sys.argv`` itself (roslaunch appends ``__name`` and ``__log``).
+    """
+    return [a for a in argv if ":=" not in a]
+
+
+def add_ros_parser(sub: argparse._SubParsersAction) -> None:
+    """Add ``ros node|sim|latency`` to the command line's subparsers."""
+    sp = sub.add_parser("ros", help="ROS 1: the shared-control node, a simulated robot")
+    rs = sp.add_subparsers(dest="ros_command", parser_class=type(sp), required=True)
+
+    p = rs.add_parser("node", help="the shared-control node (scan, joy, odom in; cmd_vel out)")
+    p.add_argument("scenario", nargs="?", default=None,
+                   help="platform and parameters (default: ~scenario, else paper-doorway)")
+    p.add_argument("--mode", choices=["collaborative", "human", "anm"], default=None)
+    p.add_argument("--set", dest="overrides", action="append", default=[],
+                   metavar="KEY=VALUE", help="override a scenario value (after ~ params)")
+    p.set_defaults(func=_cmd_node)
+
+    p = rs.add_parser("sim", help="a simulated robot: /clock, scan, odom, joy; drives cmd_vel")
+    p.add_argument("scenario", help="built-in name or a TOML file")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--set", dest="overrides", action="append", default=[],
+                   metavar="KEY=VALUE")
+    p.add_argument("--wait", type=float, default=1.0,
+                   help="lock-step: wall seconds to wait for each cmd_vel (default 1)")
+    p.add_argument("--rate", type=float, default=None,
+                   help="run F times faster than real time, not in lock-step")
+    p.add_argument("--out", default=None, help="write trajectory.csv and summary.json here")
+    p.add_argument("--scan-topic", default="scan")
+    p.set_defaults(func=_cmd_sim)
+
+    p = rs.add_parser("latency", help="scan -> cmd_vel latency of a running node")
+    p.add_argument("--count", type=int, default=300)
+    p.add_argument("--json", default=None, metavar="FILE")
+    p.set_defaults(func=_cmd_latency)
+
+
+def _cmd_node(args: argparse.Namespace) -> int:
+    from mpcshare.ros.node import main_node
+
+    return main_node(args.scenario, args.mode, tuple(args.overrides))
+
+
+def _cmd_sim(args: argparse.Namespace) -> int:
+    from mpcshare.errors import InputError
+    from mpcshare.ros.sim import main_sim
+
+    if not args.wait > 0:
+        raise InputError("argument", "--wait", "must be > 0 s")
+    if args.rate is not None and not args.rate > 0:
+        raise InputError("argument", "--rate", "must be > 0")
+    return main_sim(args.scenario, tuple(args.overrides), seed=args.seed, wait=args.wait,
+                    rate=args.rate, out=args.out, scan_topic=args.scan_topic)
+
+
+def _cmd_latency(args: argparse.Namespace) -> int:
+    from mpcshare.ros.latency import main_latency
+
+    return main_latency(args.count, args.json)

@@ -1,0 +1,159 @@
+"""A private ROS master on loopback, and the processes around it, ended by their ids.
+
+For tests and benchmarks: :func:`free_port` asks the kernel for a free TCP port on
+127.0.0.1, :class:`RosMaster` runs ``roscore -p PORT`` there (its own log folder, its own
+session, so that the master, rosout and their children are one process group) and
+:func:`ros_env` is the environment a process needs to join it. Nothing here talks to
+another host: ``ROS_MASTER_URI`` and ``ROS_IP`` are loopback.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import time
+import xmlrpc.client
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+__all__ = ["RosMaster", "free_port", "ros_env", "stop_process"]
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that was free a moment ago (the kernel's choice)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def ros_env(port: int, home: str | Path, base: Mapping[str, str] | None = None) -> dict[str, str]:
+    """The environment of a process on the master at ``127.0.0.1:port``.
+
+    ``home`` receives ROS's logs (``ROS_HOME``, ``ROS_LOG_DIR``).
+    """
+    env = dict(os.environ if base is None else base)
+    env.update(
+        ROS_MASTER_URI=f"http://127.0.0.1:{port}",
+        ROS_IP="127.0.0.1",
+        ROS_HOME=str(home),
+        ROS_LOG_DIR=str(Path(home) / "log"),
+        PYTHONUNBUFFERED="1",
+    )
+    env.pop("ROS_HOSTNAME", None)
+    return env
+
+
+def stop_process(proc: subprocess.Popen, timeout: float = 10.0) -> int | None:
+    """End ``proc`` and its process group by their id: SIGINT, then SIGTERM, then SIGKILL.
+
+    The process must have been started with ``start_new_session=True`` (its group id is
+    its pid). Returns its exit code (None if it could not be reaped).
+    """
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+        if proc.poll() is not None:
+            break
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            break
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            continue
+    # Whatever the group still holds (rosout, a child that ignored SIGINT) ends with it.
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        pass
+    try:
+        return proc.wait(timeout)
+    except subprocess.TimeoutExpired:
+        return None
+
+
+class RosMaster:
+    """``roscore`` on a free loopback port, for the duration of a ``with`` block.
+
+    Parameters
+    ----------
+    home : str or Path
+        Folder for ROS's logs and the processes' output files.
+    timeout : float
+        How long to wait for the master to answer [s] (it takes ~1 s on a quiet machine).
+    """
+
+    def __init__(self, home: str | Path, timeout: float = 30.0) -> None:
+        self.home = Path(home)
+        self.timeout = float(timeout)
+        self.port = 0
+        self.procs: list[subprocess.Popen] = []
+
+    @property
+    def uri(self) -> str:
+        """The master's XML-RPC address."""
+        return f"http://127.0.0.1:{self.port}"
+
+    def env(self) -> dict[str, str]:
+        """The environment of a process on this master."""
+        return ros_env(self.port, self.home)
+
+    def set_param(self, name: str, value: object) -> None:
+        """Set a parameter on the master (e.g. ``/use_sim_time``) before nodes start."""
+        code, msg, _ = xmlrpc.client.ServerProxy(self.uri).setParam("/mpcshare_test", name,
+                                                                     value)
+        if code != 1:
+            raise RuntimeError(f"setParam {name}: {msg}")
+
+    def _online(self) -> bool:
+        try:
+            code, _, _ = xmlrpc.client.ServerProxy(self.uri).getPid("/probe")
+            return code == 1
+        except OSError:
+            return False
+
+    def start(self) -> RosMaster:
+        """Start roscore; retry on another port if the chosen one was taken meanwhile."""
+        self.home.mkdir(parents=True, exist_ok=True)
+        for _ in range(3):
+            self.port = free_port()
+            proc = self.spawn(["roscore", "-p", str(self.port)], "roscore")
+            t_end = time.monotonic() + self.timeout
+            while time.monotonic() < t_end and proc.poll() is None:
+                if self._online():
+                    return self
+                time.sleep(0.1)
+            self.stop(proc)
+        raise RuntimeError(f"roscore did not come up (see {self.home}/roscore.log)")
+
+    def spawn(self, argv: Sequence[str], name: str,
+              env: Mapping[str, str] | None = None) -> subprocess.Popen:
+        """Start a process on this master (own session; output to HOME/NAME.log)."""
+        log = open(self.home / f"{name}.log", "wb")  # noqa: SIM115 (closed with the process)
+        try:
+            proc = subprocess.Popen(list(argv), env=dict(env) if env else self.env(),
+                                    stdout=log, stderr=subprocess.STDOUT,
+                                    stdin=subprocess.DEVNULL, start_new_session=True)
+        finally:
+            log.close()
+        self.procs.append(proc)
+        return proc
+
+    def stop(self, proc: subprocess.Popen) -> int | None:
+        """End one process this master started (by its id)."""
+        code = stop_process(proc)
+        if proc in self.procs:
+            self.procs.remove(proc)
+        return code
+
+    def close(self) -> None:
+        """End every process started here, the master last."""
+        for proc in reversed(list(self.procs)):
+            self.stop(proc)
+
+    def __enter__(self) -> RosMaster:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

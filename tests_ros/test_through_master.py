@@ -1,0 +1,281 @@
+"""The node through a real ROS master: the closed loop, the supervisor, malformed messages.
+
+Each test starts its own processes (the node, the simulated robot, a relay) on the
+session's private roscore (loopback, a free port) and ends them by their ids.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+import pytest
+import rospy
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import Joy
+from sensor_msgs.msg import LaserScan as LaserScanMsg
+from std_msgs.msg import String
+
+from mpcshare.loop import make_loop
+from mpcshare.node import SimulatedRobot
+from mpcshare.scenario import load_scenario
+
+#: Generous bound for anything to happen [s] (a quiet machine needs well under a tenth).
+PATIENCE = 60.0
+
+
+def mpcshare_cmd(*args: str) -> list[str]:
+    """The command line of ``mpcshare ARGS`` in this interpreter."""
+    return [sys.executable, "-m", "mpcshare", *args]
+
+
+def wait_for(cond: Callable[[], bool], what: str, timeout: float = PATIENCE,
+             proc: Any = None) -> None:
+    """Poll ``cond`` until it holds; fail after ``timeout`` or if ``proc`` has ended."""
+    t_end = time.monotonic() + timeout
+    while not cond():
+        if proc is not None and proc.poll() is not None:
+            pytest.fail(f"{what}: the process ended with code {proc.returncode}")
+        if time.monotonic() > t_end:
+            pytest.fail(f"{what}: not within {timeout} s")
+        time.sleep(0.02)
+
+
+class Inbox:
+    """Every message received on a topic, with a condition to wait on."""
+
+    def __init__(self) -> None:
+        self.msgs: list[Any] = []
+        self.lock = threading.Lock()
+
+    def __call__(self, msg: Any) -> None:
+        with self.lock:
+            self.msgs.append(msg)
+
+    def __len__(self) -> int:
+        with self.lock:
+            return len(self.msgs)
+
+    def snapshot(self) -> list[Any]:
+        with self.lock:
+            return list(self.msgs)
+
+
+def _env(master, ns):
+    env = master.env()
+    env["ROS_NAMESPACE"] = ns
+    return env
+
+
+def _run_sim(master, ns, tmp_path, *extra, scan_topic="scan"):
+    """Start node and sim in sim time; return (node, sim) processes."""
+    master.set_param("/use_sim_time", True)
+    node = master.spawn(mpcshare_cmd("ros", "node", f"_trace:={tmp_path / 'trace.csv'}",
+                                     "_sync_wait:=1.0"),
+                        f"node{ns.replace('/', '_')}", env=_env(master, ns))
+    sim = master.spawn(mpcshare_cmd("ros", "sim", "paper-doorway", "--out",
+                                    str(tmp_path / "out"), "--scan-topic", scan_topic, *extra),
+                       f"sim{ns.replace('/', '_')}", env=_env(master, ns))
+    return node, sim
+
+
+def test_paper_doorway_through_ros_reaches_the_goal_on_the_path_of_mpcshare_run(
+        master, ns, tmp_path):
+    """Node and simulated robot, every message through the master, in simulated time:
+    the goal is reached as by `mpcshare run`, in the same number of periods (+/- 3), and
+    the path stays within 1 cm of the loop's (2.8 mm measured, as the core on a twist base: the
+    twist is held for the period; ~sync_wait keeps the stick and odometry ahead of the scan)."""
+    node, sim = _run_sim(master, ns, tmp_path)
+    try:
+        sim.wait(PATIENCE * 5)
+    except subprocess.TimeoutExpired:
+        pytest.fail("the simulated run did not end")
+    finally:
+        master.stop(node)
+        master.set_param("/use_sim_time", False)
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    ref = make_loop(load_scenario("paper-doorway")).run()
+    assert summary["termination"] == ref.termination == "goal"
+    assert summary["missed"] == 0
+    rows = list(csv.DictReader(open(tmp_path / "out" / "trajectory.csv")))
+    assert abs(len(rows) - len(ref.records)) <= 3
+    n = min(len(rows), len(ref.records))
+    d = [math.hypot(float(a["x"]) - b.x, float(a["y"]) - b.y)
+         for a, b in zip(rows[:n], ref.records[:n], strict=True)]
+    assert max(d) < 0.01
+
+
+class Probe:
+    """The test process as the robot, on wall time: odometry, stick and scan in a namespace."""
+
+    def __init__(self, ns):
+        sc = load_scenario("paper-doorway")
+        self.sc = sc
+        self.sensed = SimulatedRobot(sc).sense()
+        self.pub_odom = rospy.Publisher(f"{ns}/odom", Odometry, queue_size=10)
+        self.pub_joy = rospy.Publisher(f"{ns}/joy", Joy, queue_size=10)
+        self.pub_scan = rospy.Publisher(f"{ns}/scan", LaserScanMsg, queue_size=10)
+        self.cmd = Inbox()
+        self.state = Inbox()
+        self.subs = [rospy.Subscriber(f"{ns}/cmd_vel", Twist, self.cmd),
+                     rospy.Subscriber(f"{ns}/shared_control/state", String, self.state)]
+
+    def connected(self):
+        return all(p.get_num_connections() > 0 for p in (self.pub_odom, self.pub_joy,
+                                                          self.pub_scan)) and all(
+            s.get_num_connections() > 0 for s in self.subs)
+
+    def scan_msg(self, n=None):
+        s = self.sensed.scan
+        m = LaserScanMsg()
+        m.header.stamp = rospy.Time.now()
+        m.angle_min, m.angle_max, m.angle_increment = s.angle_min, s.angle_max, \
+            s.angle_increment
+        m.range_min, m.range_max = s.range_min, s.range_max
+        r = s.ranges.tolist()
+        m.ranges = r if n is None else (r * 2)[:n]
+        return m
+
+    def period(self, joy=(0.0, 0.0), scan=True, joy_on=True, n_ranges=None):
+        now = rospy.Time.now()
+        od = Odometry()
+        od.header.stamp = now
+        od.pose.pose.orientation.w = 1.0
+        self.pub_odom.publish(od)
+        if joy_on:
+            j = Joy()
+            j.header.stamp = now
+            j.axes = list(joy)
+            self.pub_joy.publish(j)
+        if scan:
+            self.pub_scan.publish(self.scan_msg(n_ranges))
+        rospy.sleep(0.1)
+
+    def states(self):
+        return [json.loads(m.data) for m in self.state.snapshot()]
+
+    def close(self):
+        for p in (self.pub_odom, self.pub_joy, self.pub_scan):
+            p.unregister()
+        for s in self.subs:
+            s.unregister()
+
+
+@pytest.fixture
+def wall_node(master, ns):
+    """The node on wall time in the test's namespace, and the probe that plays the robot."""
+    master.set_param("/use_sim_time", False)
+    node = master.spawn(mpcshare_cmd("ros", "node"), f"node{ns.replace('/', '_')}",
+                        env=_env(master, ns))
+    probe = Probe(ns)
+    wait_for(probe.connected, "node connected", proc=node)
+    for _ in range(10):  # switch-on: the stick in neutral
+        probe.period()
+    yield node, probe
+    probe.close()
+    if node.poll() is None:
+        master.stop(node)
+
+
+def test_a_stale_joy_gives_a_zero_cmd_vel_within_the_timeout(wall_node):
+    node, probe = wall_node
+    for _ in range(10):
+        probe.period(joy=(0.0, 0.8))
+    assert any(m.linear.x > 0.02 for m in probe.cmd.snapshot()[-5:])
+    last_joy = probe.states()[-1]["t"]
+    for _ in range(10):
+        probe.period(joy_on=False)  # the stick's driver has died
+    timeout = probe.sc.safety.joystick_timeout
+    later = [s for s in probe.states() if s["t"] > last_joy + timeout + 0.05]
+    assert later, "ticks after the timeout"
+    assert all("joystick_stale" in s["fault"] and s["v"] == 0.0 and s["omega"] == 0.0
+               for s in later)
+    tail = probe.cmd.snapshot()[-3:]
+    assert all(m.linear.x == 0.0 and m.angular.z == 0.0 for m in tail)
+
+
+def test_malformed_messages_are_rejected_and_counted_and_the_node_keeps_running(wall_node):
+    node, probe = wall_node
+    probe.period(n_ranges=100)  # wrong number of ranges
+    probe.period(joy=(math.nan, 0.5))  # NaN axis
+    for _ in range(3):
+        probe.period(joy=(0.0, 0.5))  # deflected again: still latched
+    st = probe.states()
+    assert st[-1]["rejected"] == 2
+    assert "joystick_nan" in st[-1]["fault"], st[-6:]
+    assert node.poll() is None
+    n = len(probe.state)
+    probe.period()
+    wait_for(lambda: len(probe.state) > n, "a tick after the malformed messages", proc=node)
+
+
+def test_shutdown_publishes_a_zero_twist(master, wall_node):
+    node, probe = wall_node
+    for _ in range(10):
+        probe.period(joy=(0.0, 0.8))
+    assert probe.cmd.snapshot()[-1].linear.x > 0.02
+    n = len(probe.cmd)
+    assert master.stop(node) == 0
+    wait_for(lambda: len(probe.cmd) > n, "a twist at shutdown")
+    last = probe.cmd.snapshot()[-1]
+    assert (last.linear.x, last.angular.z) == (0.0, 0.0)
+
+
+def test_killing_the_scan_publisher_stops_the_platform_within_the_braking_bound(
+        master, ns, tmp_path):
+    """The simulator's scans reach the node through a relay; the relay is killed while
+    the platform drives: the node's scan goes stale and it sends zero; the platform stops
+    within v (t_stale + a watchdog period + T) + v^2 / (2 a_max) of where the last scan
+    was taken."""
+    sc = load_scenario("paper-doorway")
+    T = sc.sim.T
+    odom, state = Inbox(), Inbox()
+    subs = [rospy.Subscriber(f"{ns}/odom", Odometry, odom),
+            rospy.Subscriber(f"{ns}/shared_control/state", String, state)]
+    relay = master.spawn(["/usr/lib/topic_tools/relay", "scan_raw", "scan"],
+                         f"relay{ns.replace('/', '_')}", env=_env(master, ns))
+    node, sim = _run_sim(master, ns, tmp_path, "--set", "sim.t_max=5.0",
+                         scan_topic="scan_raw")
+    try:
+        wait_for(lambda: len(odom) and odom.snapshot()[-1].twist.twist.linear.x > 0.15,
+                 "the platform moving", proc=sim)
+        master.stop(relay)
+        sim.wait(PATIENCE * 5)
+    finally:
+        for p in (relay, node, sim):
+            if p.poll() is None:
+                master.stop(p)
+        for s in subs:
+            s.unregister()
+        master.set_param("/use_sim_time", False)
+    states = [json.loads(m.data) for m in state.snapshot()]
+    last_scan = max(s["scan_stamp"] for s in states if s["scan_stamp"] is not None)
+    assert "scan_stale" in states[-1]["fault"]
+    msgs = odom.snapshot()
+    at = min(msgs, key=lambda m: abs(m.header.stamp.to_sec() - last_scan))
+    end = msgs[-1]
+    assert end.twist.twist.linear.x == 0.0 and end.twist.twist.angular.z == 0.0
+    v0 = max(abs(m.twist.twist.linear.x) for m in msgs
+             if m.header.stamp.to_sec() >= at.header.stamp.to_sec())
+    p0, p1 = at.pose.pose.position, end.pose.pose.position
+    wait = sc.safety.scan_timeout_periods * T + 1.5 * T + T
+    bound = v0 * wait + v0 * v0 / (2 * sc.platform.a_max) + 0.01
+    assert math.hypot(p1.x - p0.x, p1.y - p0.y) <= bound
+
+
+@pytest.mark.parametrize("arg", ["--set=safety.nope=1", "_safety/joystick_timeout:=-1.0",
+                                 "_joy/deadzone:=1.5"])
+def test_a_bad_parameter_is_one_error_line_and_exit_2(master, ns, arg):
+    proc = subprocess.run(mpcshare_cmd("ros", "node", arg), env=_env(master, ns),
+                          capture_output=True, text=True, timeout=PATIENCE)
+    assert proc.returncode == 2, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert lines[-1].startswith("error: ") and "Traceback" not in proc.stderr
