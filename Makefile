@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 TEST_STAMP := $(VENV)/.installed-test
 
-.PHONY: figures studies test bench lint clean
+.PHONY: figures studies test test-ros ros-deps bench lint clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -33,8 +33,46 @@ test: $(TEST_STAMP)
 	$(BIN)/ruff check mpcshare experiments tests
 	MPLBACKEND=Agg SDL_VIDEODRIVER=dummy $(BIN)/python -m pytest
 
+# ROS 1: Debian's rospy lives in the system Python 3.11 (/usr/lib/python3/dist-packages), so
+# the ROS tests get a second venv made from that python3 with --system-site-packages, in
+# which rospy and mpcshare are both importable. `make test` needs none of this.
+ROS_PY ?= /usr/bin/python3
+ROS_VENV := .venv-ros
+ROS_BIN := $(ROS_VENV)/bin
+ROS_STAMP := $(ROS_VENV)/.installed
+ROS_DEBS := ros-core python3-rospy python3-roslaunch python3-std-msgs python3-sensor-msgs \
+	python3-geometry-msgs python3-nav-msgs python3-rosgraph-msgs ros-sensor-msgs \
+	ros-geometry-msgs ros-nav-msgs topic-tools python3-venv
+ROS_CHECK := $(ROS_PY) -c "import ensurepip, rospy, std_msgs.msg, sensor_msgs.msg, \
+	geometry_msgs.msg, nav_msgs.msg, rosgraph_msgs.msg" 2>/dev/null \
+	&& command -v roscore >/dev/null && test -x /usr/lib/topic_tools/relay
+
+ros-deps:
+	@if $(ROS_CHECK); then :; \
+	elif [ "$$(id -u)" = 0 ]; then \
+		echo "installing ROS 1 from Debian: $(ROS_DEBS)"; \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+			--no-install-recommends $(ROS_DEBS) >/dev/null && $(ROS_CHECK) \
+		|| { echo "error: apt-get could not install ROS 1 ($(ROS_DEBS))"; exit 1; }; \
+	else echo "error: make test-ros needs ROS 1: run as root, or: sudo apt-get install $(ROS_DEBS)"; \
+		exit 1; fi
+
+$(ROS_BIN)/python: | ros-deps
+	$(ROS_PY) -m venv --system-site-packages $(ROS_VENV)
+	$(ROS_BIN)/python -m pip install --quiet --upgrade pip
+
+$(ROS_STAMP): pyproject.toml | $(ROS_BIN)/python
+	$(ROS_BIN)/python -m pip install --quiet -e ".[test]"
+	touch $@
+
+# The node, the simulated robot and the supervisor through a real roscore (a private one on a
+# free loopback port; every process the tests start is ended by its id).
+test-ros: ros-deps $(ROS_STAMP)
+	$(ROS_BIN)/ruff check mpcshare/ros mpcshare/cli/ros.py tests_ros
+	$(ROS_BIN)/python -m pytest tests_ros -p no:cacheprovider
+
 bench: $(STAMP)
 	$(BIN)/mpcshare bench
 
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) $(ROS_VENV) build *.egg-info

@@ -279,3 +279,30 @@ def test_a_bad_parameter_is_one_error_line_and_exit_2(master, ns, arg):
     assert proc.returncode == 2, proc.stderr
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert lines[-1].startswith("error: ") and "Traceback" not in proc.stderr
+
+
+def test_the_launch_file_runs_the_node_on_the_simulated_robot_to_the_goal(master, tmp_path):
+    """`roslaunch mpcshare_ros shared_control.launch sim:=true`: the package is found on
+    ROS_PACKAGE_PATH, the parameters reach the node, the run reaches the goal and the
+    launch ends with the simulator (a required node)."""
+    import os
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parents[1]
+    env = master.env()
+    env["ROS_PACKAGE_PATH"] = str(repo / "ros")
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
+    env["ROS_NAMESPACE"] = "/launch_test"
+    out = tmp_path / "out"
+    proc = master.spawn(["roslaunch", "mpcshare_ros", "shared_control.launch", "sim:=true",
+                         f"sim_args:=--out {out}"], "roslaunch", env=env)
+    try:
+        proc.wait(PATIENCE * 5)
+    except subprocess.TimeoutExpired:
+        pytest.fail("the launched run did not end")
+    finally:
+        if proc.poll() is None:
+            master.stop(proc)
+        master.set_param("/use_sim_time", False)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["termination"] == "goal" and summary["missed"] == 0

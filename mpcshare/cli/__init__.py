@@ -1,6 +1,7 @@
 """The ``mpcshare`` command line.
 
-Subcommands: ``scenarios``, ``run``, ``figures``, ``sweep``, ``bench``, ``drive``, ``replay``.
+Subcommands: ``scenarios``, ``run``, ``figures``, ``sweep``, ``bench``, ``drive``, ``replay``,
+``ros``.
 Bad input of any kind is one line ``error: FILE: KEY: message`` on stderr and exit code 2;
 a run that ends in a collision is an outcome, not an error (exit 0).
 
@@ -28,6 +29,7 @@ COMMANDS: tuple[str, ...] = (
     "sweep",
     "drive",
     "replay",
+    "ros",
 )
 
 
@@ -56,7 +58,12 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the exit code."""
     try:
-        args = build_parser().parse_args(list(argv) if argv is not None else None)
+        argv = list(argv) if argv is not None else sys.argv[1:]
+        if argv[:1] == ["ros"]:  # rospy reads its own name:=value arguments from sys.argv
+            from mpcshare.cli.ros import strip_ros_args
+
+            argv = strip_ros_args(argv)
+        args = build_parser().parse_args(argv)
         func: Callable[[argparse.Namespace], int] = args.func
         return int(func(args) or 0)
     except InputError as e:

@@ -133,7 +133,7 @@ def main_latency(count: int, json_path: str | None) -> int:
     text = json.dumps(res)
     print(text)
     if json_path:
-        from mpcshare.runner import atomic_write_text
+        from mpcshare.atomic import atomic_write_text
 
         atomic_write_text(json_path, text + "\n")
     return 0

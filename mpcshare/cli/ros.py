@@ -1,9 +1,14 @@
-"""The ``mpcshare ros`` subcommands: ``node``, ``sim``, ``latency``."""
+"""``mpcshare ros node|sim|latency``: the shared-control node on ROS 1, a simulated robot.
+
+The commands live in :mod:`mpcshare.ros`; rospy (Debian's ``python3-rospy``) is imported only
+when one runs, so ``--help`` and the rest of the command line need no ROS.
+"""
 
 from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
+from typing import Any
 
 
 def strip_ros_args(argv: Sequence[str]) -> list[str]:
@@ -14,8 +19,8 @@ def strip_ros_args(argv: Sequence[str]) -> list[str]:
     return [a for a in argv if ":=" not in a]
 
 
-def add_ros_parser(sub: argparse._SubParsersAction) -> None:
-    """Add ``ros node|sim|latency`` to the command line's subparsers."""
+def add_parser(sub: Any) -> argparse.ArgumentParser:
+    """Add ``ros node|sim|latency`` to the subcommands."""
     sp = sub.add_parser("ros", help="ROS 1: the shared-control node, a simulated robot")
     rs = sp.add_subparsers(dest="ros_command", parser_class=type(sp), required=True)
 
@@ -25,7 +30,7 @@ def add_ros_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--mode", choices=["collaborative", "human", "anm"], default=None)
     p.add_argument("--set", dest="overrides", action="append", default=[],
                    metavar="KEY=VALUE", help="override a scenario value (after ~ params)")
-    p.set_defaults(func=_cmd_node)
+    p.set_defaults(ros_func=_cmd_node)
 
     p = rs.add_parser("sim", help="a simulated robot: /clock, scan, odom, joy; drives cmd_vel")
     p.add_argument("scenario", help="built-in name or a TOML file")
@@ -38,12 +43,18 @@ def add_ros_parser(sub: argparse._SubParsersAction) -> None:
                    help="run F times faster than real time, not in lock-step")
     p.add_argument("--out", default=None, help="write trajectory.csv and summary.json here")
     p.add_argument("--scan-topic", default="scan")
-    p.set_defaults(func=_cmd_sim)
+    p.set_defaults(ros_func=_cmd_sim)
 
     p = rs.add_parser("latency", help="scan -> cmd_vel latency of a running node")
     p.add_argument("--count", type=int, default=300)
     p.add_argument("--json", default=None, metavar="FILE")
-    p.set_defaults(func=_cmd_latency)
+    p.set_defaults(ros_func=_cmd_latency)
+    return sp
+
+
+def handle(args: argparse.Namespace) -> int:
+    """Run the chosen ``ros`` subcommand."""
+    return int(args.ros_func(args) or 0)
 
 
 def _cmd_node(args: argparse.Namespace) -> int:
