@@ -28,7 +28,8 @@ from mpcshare.sequencer import BackendNotFound
 SUMMARY_KEYS = (
     "scenario", "mode", "seed", "termination", "reached_goal", "collided", "fell", "steps",
     "sim_time_s", "wall_time_s", "min_clearance_m", "path_length_m", "mean_alpha",
-    "max_alpha", "correction_fraction", "final_pose", "sequencer",
+    "max_alpha", "correction_fraction", "alpha_total_variation", "mean_intervention_m",
+    "final_pose", "sequencer",
 )
 
 
@@ -36,12 +37,43 @@ def _finite(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
 
+def alpha_total_variation(alpha: Any) -> float:
+    """Total variation of the weight over a run: ``sum_k |alpha(k+1) - alpha(k)|``.
+
+    What the person feels as the chair's hand changing on the stick: 0 for a constant
+    alpha, 2 for each full on/off pulse. 0 for a run of fewer than two steps.
+    """
+    a = np.asarray(alpha, dtype=float)
+    return float(np.abs(np.diff(a)).sum()) if a.size > 1 else 0.0
+
+
+def mean_intervention(u_xy: Any, uh_xy: Any) -> float:
+    """Mean over steps of the position part of ``|U(k) - U_h(k)|`` in [m].
+
+    Parameters
+    ----------
+    u_xy, uh_xy : array_like
+        (n, 2) position parts ``(x, y)`` [m] of the executed increment U and of the human's
+        U_h at each step.
+
+    Returns
+    -------
+    float
+        ``mean_k sqrt((u_x - uh_x)^2 + (u_y - uh_y)^2)``: how far, per step, the platform's
+        set point moved away from what the person asked for; 0 for an empty run.
+    """
+    d = np.asarray(u_xy, dtype=float).reshape(-1, 2) - np.asarray(uh_xy, dtype=float).reshape(-1, 2)
+    return float(np.hypot(d[:, 0], d[:, 1]).mean()) if len(d) else 0.0
+
+
 def summarize(res: RunResult, final_pose: Sequence[float]) -> dict[str, Any]:
     """The summary of a run (``summary.json``).
 
     ``min_clearance_m`` is the least distance from the footprint to a positive obstacle over
     the run (0 on contact); ``correction_fraction`` the fraction of steps in the correction
-    phase; ``mean_alpha`` / ``max_alpha`` over all steps.
+    phase; ``mean_alpha`` / ``max_alpha`` over all steps; ``alpha_total_variation`` and
+    ``mean_intervention_m`` as :func:`alpha_total_variation` and :func:`mean_intervention`
+    compute them.
     """
     recs = res.records
     n = len(recs)
@@ -71,6 +103,9 @@ def summarize(res: RunResult, final_pose: Sequence[float]) -> dict[str, Any]:
         "correction_fraction": (
             float(np.mean([r.phase == "correction" for r in recs])) if n else 0.0
         ),
+        "alpha_total_variation": alpha_total_variation(alpha),
+        "mean_intervention_m": mean_intervention([(r.u_x, r.u_y) for r in recs],
+                                                 [(r.uh_x, r.uh_y) for r in recs]),
         "final_pose": [float(v) for v in final_pose],
         "sequencer": {
             "backend": res.backend,

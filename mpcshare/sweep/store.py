@@ -81,6 +81,8 @@ SUMMARY_COLUMNS: tuple[tuple[str, str], ...] = (
     ("mean_alpha", "REAL"),
     ("max_alpha", "REAL"),
     ("correction_fraction", "REAL"),
+    ("alpha_total_variation", "REAL"),
+    ("mean_intervention_m", "REAL"),
     ("final_pose", "TEXT"),
     ("final_pose_x", "REAL"),
     ("final_pose_y", "REAL"),
