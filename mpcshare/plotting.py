@@ -557,3 +557,74 @@ def plot_fault_stops(points: Sequence[dict[str, Any]], a_max: float, T: float,
             ax.legend(fontsize=6, ncol=2)
     fig.suptitle(title, fontsize=9)
     return fig
+
+
+def plot_rates_and_spreads(
+    rates: Sequence[dict[str, Any]],
+    spreads: Sequence[dict[str, Any]],
+    outcomes: Sequence[tuple[str, str]],
+    metrics: Sequence[tuple[str, str]],
+    title: str = "",
+) -> Figure:
+    """Outcome rates with intervals as grouped bars, and per-trial metrics as box plots.
+
+    Parameters
+    ----------
+    rates : sequence of dict
+        One per (group, series, outcome): ``group``, ``series``, ``outcome``, ``rate``,
+        ``lo``, ``hi`` (the interval's bounds, e.g. 95 % Wilson, in [0, 1]) and ``n``.
+    spreads : sequence of dict
+        One per (group, series): ``group``, ``series`` and, for each metric key, the list
+        of its per-trial values.
+    outcomes, metrics : sequence of (key, label)
+        The outcome panels (first row) and the metric panels (second row), in order.
+    title : str
+    """
+    groups = list(dict.fromkeys(r["group"] for r in rates))
+    series = list(dict.fromkeys(r["series"] for r in rates))
+    ncols = max(len(outcomes), len(metrics))
+    fig, axes = plt.subplots(2, ncols, figsize=(3.4 * ncols, 6.6), squeeze=False,
+                             layout="constrained")
+    width = 0.8 / max(1, len(series))
+    x = np.arange(len(groups))
+    for j, (key, label) in enumerate(outcomes):
+        ax = axes[0][j]
+        for k, s in enumerate(series):
+            cells = {r["group"]: r for r in rates if r["series"] == s and r["outcome"] == key}
+            have = [i for i, g in enumerate(groups) if g in cells]
+            r = np.array([cells[groups[i]]["rate"] for i in have], dtype=float)
+            lo = np.array([cells[groups[i]]["lo"] for i in have], dtype=float)
+            hi = np.array([cells[groups[i]]["hi"] for i in have], dtype=float)
+            pos = x[have] + (k - (len(series) - 1) / 2) * width
+            ax.bar(pos, r, width * 0.9, color=f"C{k}", label=s if j == 0 else None)
+            ax.errorbar(pos, r, yerr=[r - lo, hi - r], fmt="none", ecolor="black", lw=0.8,
+                        capsize=2)
+        ax.set_xticks(x, groups, rotation=30, ha="right", fontsize=7)
+        ax.set_ylim(0.0, 1.04)
+        ax.set_title(label, fontsize=8)
+        ax.grid(axis="y", alpha=0.3)
+    for j, (key, label) in enumerate(metrics):
+        ax = axes[1][j]
+        for k, s in enumerate(series):
+            cells = {c["group"]: c for c in spreads if c["series"] == s}
+            have = [i for i, g in enumerate(groups) if g in cells and cells[g][key]]
+            if not have:
+                continue
+            pos = x[have] + (k - (len(series) - 1) / 2) * width
+            bp = ax.boxplot([cells[groups[i]][key] for i in have], positions=pos,
+                            widths=width * 0.8, patch_artist=True, showfliers=True,
+                            flierprops={"markersize": 2},
+                            medianprops={"color": "black"})
+            for box in bp["boxes"]:
+                box.set_facecolor(f"C{k}")
+                box.set_alpha(0.6)
+        ax.set_xticks(x, groups, rotation=30, ha="right", fontsize=7)
+        ax.set_title(label, fontsize=8)
+        ax.grid(axis="y", alpha=0.3)
+    for j in range(len(metrics), ncols):
+        axes[1][j].set_visible(False)
+    for j in range(len(outcomes), ncols):
+        axes[0][j].set_visible(False)
+    fig.legend(loc="outside lower center", ncol=max(1, len(series)), fontsize=8)
+    fig.suptitle(title, fontsize=9)
+    return fig

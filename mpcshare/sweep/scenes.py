@@ -1,0 +1,138 @@
+"""Sweeps over generated scenes: scene files on disk, one spec per scene, one pool for all.
+
+A sweep spec has one base scenario; a study over random scenes (:mod:`mpcshare.world.
+generate`) has many. :func:`write_scenes` writes each scene (and the world as its person
+perceives it, :func:`~mpcshare.world.generate.human_world`) as a scenario file, so that any
+trial can be run again by hand (``mpcshare run FILE``) and the store's trial keys hash the
+scene's own bytes; :func:`scene_sweep` makes the spec of one scene file; and
+:func:`run_sweeps` runs many specs into one store on one process pool.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from mpcshare.atomic import atomic_write_text
+from mpcshare.scenario import scenario_to_toml
+from mpcshare.sweep.executor import (
+    SweepReport,
+    default_window,
+    process_pool,
+    run_sweep,
+    trial_fn_name,
+)
+from mpcshare.sweep.spec import Sweep, spec_from_dict
+from mpcshare.sweep.store import Store
+from mpcshare.world.generate import generate, human_world
+
+__all__ = ["SceneFile", "run_sweeps", "scene_sweep", "write_scenes"]
+
+
+@dataclass(frozen=True)
+class SceneFile:
+    """A generated scene written to disk.
+
+    Attributes
+    ----------
+    name : str
+        The scenario's name (``{prefix}-{i}``).
+    group : str
+        The set it belongs to (the ``prefix`` it was drawn with).
+    path : Path
+        The scene's scenario file.
+    human_path : Path
+        The same scene without the laser-only obstacles (the person's world).
+    """
+
+    name: str
+    group: str
+    path: Path
+    human_path: Path
+
+
+def _write_if_changed(path: Path, text: str) -> None:
+    """Write whole, and only if the content differs (the file's time then tells its age)."""
+    if not path.is_file() or path.read_text() != text:
+        atomic_write_text(path, text)
+
+
+def write_scenes(folder: str | Path, kind: str, n: int, seed: int, params: Any = None,
+                 prefix: str | None = None) -> list[SceneFile]:
+    """Draw ``n`` scenes of one kind and write them as scenario files under ``folder``.
+
+    Scene ``i`` is drawn from ``numpy.random.default_rng(seed).spawn(n)[i]`` (as
+    :func:`~mpcshare.world.generate.generate_scenes` does), named ``{prefix}-{i}``
+    (``prefix`` defaults to ``{kind}-{seed}``) and written to ``{name}.toml``, its person's
+    world to ``{name}-human-world.toml``. The same arguments write the same bytes.
+    """
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    prefix = prefix or f"{kind}-{seed}"
+    files = []
+    for i, rng in enumerate(np.random.default_rng(seed).spawn(n)):
+        sc = generate(kind, rng, params, name=f"{prefix}-{i}")
+        path, human_path = out / f"{sc.name}.toml", out / f"{sc.name}-human-world.toml"
+        _write_if_changed(path, scenario_to_toml(sc))
+        _write_if_changed(human_path, scenario_to_toml(human_world(sc)))
+        files.append(SceneFile(sc.name, prefix, path, human_path))
+    return files
+
+
+def scene_sweep(path: str | Path, modes: Sequence[str], seeds: Sequence[int],
+                fixed: Mapping[str, Any] | None = None,
+                grid: Mapping[str, Sequence[Any]] | None = None) -> Sweep:
+    """The validated spec of one scene file: ``grid x modes x seeds``, ``fixed`` on all."""
+    doc = {"scenario": str(Path(path).resolve()), "modes": list(modes), "seeds": list(seeds),
+           "set": dict(fixed or {}), "grid": {k: list(v) for k, v in (grid or {}).items()}}
+    return spec_from_dict(doc, source=f"<scene {Path(path).name}>")
+
+
+def run_sweeps(sweeps: Sequence[Sweep], store_path: str | Path, workers: int,
+               trial_fn: Any = None) -> tuple[list[dict[str, Any]], SweepReport]:
+    """Run every sweep into one store; return (every ok row of these sweeps, the totals).
+
+    ``workers > 1``: one local process pool for all the sweeps (they run one after the
+    other, each one's trials in parallel); otherwise serially here. Trials the store holds
+    already are skipped, so a killed study resumes. A progress bar (one tick a sweep) shows
+    on a terminal.
+    """
+    path = Path(store_path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    total = SweepReport(total=0, skipped=0)
+    t0 = time.perf_counter()
+    rows: list[dict[str, Any]] = []
+
+    def one(sweep: Sweep, store: Store, pool: Any, window: int | None) -> None:
+        rep = run_sweep(sweep, store, pool, trial_fn=trial_fn, max_in_flight=window,
+                        progress=False)
+        total.total += rep.total
+        total.skipped += rep.skipped
+        total.run += rep.run
+        total.failed += rep.failed
+        total.failures.extend(rep.failures)
+        named = sweep if trial_fn is None else sweep.with_trial(trial_fn_name(trial_fn))
+        rows.extend(r for r in store.rows(named.spec_hash) if r["status"] == "ok")
+
+    bar = tqdm(total=len(sweeps), unit="scene", dynamic_ncols=True,
+               disable=not (sys.stdout.isatty() and sys.stderr.isatty()))
+    with Store(path) as store, bar:
+        if workers > 1:
+            with process_pool(workers, ["mpcshare.runner"]) as (pool, slots):
+                for sweep in sweeps:
+                    one(sweep, store, pool, default_window(slots))
+                    bar.update(1)
+        else:
+            for sweep in sweeps:
+                one(sweep, store, None, None)
+                bar.update(1)
+    total.wall_time_s = time.perf_counter() - t0
+    return rows, total
+
