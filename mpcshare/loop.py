@@ -30,6 +30,7 @@ from mpcshare.deliberative import DeliberativeLayer
 from mpcshare.execution import ExecutionLayer, UnicycleState
 from mpcshare.human import HumanInput, HumanModel, HumanSource, arc_increment, joystick_to_command
 from mpcshare.modes import MODES
+from mpcshare.predictive import PredictiveLayer
 from mpcshare.safety.faults import FaultInjector
 from mpcshare.safety.protective import SAMPLE_SUBSTEPS, ProtectiveField
 from mpcshare.safety.supervisor import SafetySupervisor, limit_increment
@@ -131,6 +132,10 @@ class Loop:
         Seeds the laser's noise and the human model (independent child streams).
     human : HumanSource, optional
         Replaces the human model (a scripted, recorded or real joystick source).
+    predictive : bool
+        Collaborative mode through the predictive mediator and sequencer
+        (:mod:`mpcshare.deliberative.predictive`, :mod:`mpcshare.sequencer.predictive`)
+        instead of the paper's; the modes ``human`` and ``anm`` stay the agents alone.
     """
 
     def __init__(
@@ -139,6 +144,7 @@ class Loop:
         mode: str = "collaborative",
         seed: int = 0,
         human: HumanSource | None = None,
+        predictive: bool = False,
     ) -> None:
         if mode not in MODES:
             raise ValueError(f"mode: must be one of {MODES}, got {mode!r}")
@@ -161,6 +167,9 @@ class Loop:
         if sc.safety.protective_stop:
             self.protective = ProtectiveField.for_platform(
                 sc.platform, self.T, sc.safety.protective_margin, sc.safety.protective_memory)
+        self.predictive: PredictiveLayer | None = None
+        if predictive and mode == "collaborative":
+            self.predictive = PredictiveLayer(sc, self.T)
         self.goal = np.asarray(sc.goal, dtype=float)
         self.reset()
 
@@ -175,6 +184,8 @@ class Loop:
         self.supervisor.reset()
         if self.protective is not None:
             self.protective.reset()
+        if self.predictive is not None:
+            self.predictive.reset()
         self.fault: str | None = None
         x, y, th = sc.start
         self.state = UnicycleState(float(x), float(y), float(th), 0.0, 0.0)
@@ -218,9 +229,13 @@ class Loop:
         limit = sc.safety.speed_limit_near_obstacles
         points = (scan.hit_points()
                   if sc.sequencer.clearance is not None or limit is not None else None)
-        s = self.sequencer.step(pose, u_h, d.u_m, fail=seq_fail,
-                                obstacle_points=points if sc.sequencer.clearance is not None
-                                else None)
+        if self.predictive is not None:
+            d, s = self.predictive.step(d, pose, (self.state.v, self.state.omega),
+                                        (v_h, w_h), u_h, verdict.scan, seq_fail)
+        else:
+            s = self.sequencer.step(pose, u_h, d.u_m, fail=seq_fail,
+                                    obstacle_points=points if sc.sequencer.clearance
+                                    is not None else None)
         u = s.u
         if limit is not None:
             u = limit_increment(u, pose, points, sc.safety, self.T,
@@ -320,7 +335,8 @@ class Loop:
         return RunResult(
             scenario=self.scenario, mode=self.mode, seed=self.seed, records=records,
             termination=self.termination, hit=self.hit, wall_time_s=wall,
-            fallbacks=int(self.sequencer.fallbacks),
+            fallbacks=int(self.sequencer.fallbacks if self.predictive is None
+                          else self.predictive.sequencer.fallbacks),
             backend=self.scenario.sequencer.backend, horizon=self.scenario.sequencer.horizon,
             fault=self.fault, inputs=list(self.inputs),
             protective_stops=(None if self.protective is None
@@ -335,6 +351,7 @@ def make_loop(
     backend: str | None = None,
     horizon: int | None = None,
     human: HumanSource | None = None,
+    predictive: bool = False,
 ) -> Loop:
     """A :class:`Loop` with the sequencer's backend and horizon overridden if given."""
     seq = scenario.sequencer
@@ -346,4 +363,4 @@ def make_loop(
         src = scenario.source
         scenario = scenario.model_copy(update={"sequencer": seq})
         scenario._source = src
-    return Loop(scenario, mode=mode, seed=seed, human=human)
+    return Loop(scenario, mode=mode, seed=seed, human=human, predictive=predictive)

@@ -29,6 +29,7 @@ from mpcshare.human.params import HumanParams
 from mpcshare.safety.faults import FaultKind
 from mpcshare.safety.params import SafetyParams
 from mpcshare.sequencer.params import SequencerParams
+from mpcshare.sequencer.predictive.params import PredictiveParams
 from mpcshare.sim_params import SimParams
 from mpcshare.world.obstacles import Obstacle
 from mpcshare.world.params import LaserParams
@@ -95,6 +96,7 @@ class Scenario(BaseModel):
     anm: ANMParams = ANMParams()
     mediator: MediatorParams = MediatorParams()
     sequencer: SequencerParams = SequencerParams()
+    predictive: PredictiveParams = PredictiveParams()
     safety: SafetyParams = SafetyParams()
     faults: list[FaultSpec] = Field(default_factory=list)
 

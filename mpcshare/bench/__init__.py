@@ -13,7 +13,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-SECTIONS = ("world", "execution", "human", "deliberative", "sequencer", "loop")
+SECTIONS = ("world", "execution", "human", "deliberative", "sequencer", "loop", "predictive")
 
 
 def measure(fn: Callable[[], Any], repeat: int, warmup: int = 20) -> tuple[float, float]:

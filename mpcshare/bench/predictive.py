@@ -1,0 +1,149 @@
+"""Benchmark of the predictive sequencer (issue 14): one MPC step, the solvers, a whole run.
+
+Rows (``{"name", "backend", "M", "constrained", "median_us", "p99_us"}``, M = N):
+
+``predictive step ...``
+    :meth:`PredictiveSequencer.step` end to end (references, points, problem, solve from
+    the safe start, exact check, fallback), replaying in order the inputs of a
+    paper-obstacles collaborative run of the predictive scheme (so that warm starts see
+    what they see in the loop). One row per horizon N and per CasADi path.
+``predictive naive ...``
+    The same steps' problems through ``casadi.Opti`` + IPOPT declared anew per call, as a
+    new user would write it (a few calls: it takes about a second each).
+``predictive whole run ...``
+    A whole paper-obstacles collaborative run of the predictive scheme against real time.
+
+The machine is shared: compare ratios from one run (``python -m mpcshare.bench.predictive``
+prints them).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+import time
+from typing import Any
+
+import numpy as np
+
+from mpcshare.bench import format_table, row
+
+HORIZONS = (15, 25, 40)
+
+
+def recorded_inputs(n_max: int = 400) -> tuple[Any, list[dict[str, Any]]]:
+    """(scenario, the predictive sequencer's inputs at each step of a paper-obstacles run)."""
+    from mpcshare.loop import make_loop
+    from mpcshare.scenario import load_scenario
+
+    sc = load_scenario("paper-obstacles")
+    loop = make_loop(sc, "collaborative", 0, predictive=True)
+    seq = loop.predictive.sequencer
+    calls: list[dict[str, Any]] = []
+    orig = seq.step
+
+    def spy(pose, vel, human, anm=None, alpha=0.0, *, scan=None, points=None, fail=None):
+        out = orig(pose, vel, human, anm, alpha, scan=scan, points=points, fail=fail)
+        calls.append({"pose": np.array(pose, dtype=float), "vel": np.array(vel, dtype=float),
+                      "human": tuple(human), "anm": anm, "alpha": float(alpha),
+                      "points": seq.memory.points.copy()})
+        return out
+
+    seq.step = spy
+    for _ in loop.iterate():
+        if len(calls) >= n_max:
+            break
+    return sc, calls
+
+
+def _sequencer(sc, **changes):
+    from mpcshare.sequencer.predictive.sequencer import PredictiveSequencer
+
+    params = dataclasses.replace(sc.predictive, deadline=0.0, **changes)
+    return PredictiveSequencer(params, sc.platform, sc.sim.T)
+
+
+def _replay_times(seq, calls, repeat: int = 1) -> tuple[np.ndarray, int]:
+    ts = []
+    fallbacks = 0
+    for _ in range(repeat):
+        seq.reset()
+        for c in calls:
+            t0 = time.perf_counter_ns()
+            out = seq.step(c["pose"], c["vel"], c["human"], c["anm"], c["alpha"],
+                           points=c["points"])
+            ts.append(time.perf_counter_ns() - t0)
+            fallbacks += out.fallback
+    return np.asarray(ts, dtype=float) / 1000.0, fallbacks
+
+
+def run(quick: bool) -> list[dict[str, Any]]:
+    """The rows of the module docstring."""
+    sc, calls = recorded_inputs(120 if quick else 400)
+    K = sc.predictive.points_per_stage
+    N0 = sc.predictive.horizon
+    rows = []
+    horizons = (N0,) if quick else HORIZONS
+    for N in horizons:
+        seq = _sequencer(sc, horizon=N)
+        _replay_times(seq, calls[:20])  # warm-up
+        ts, fb = _replay_times(seq, calls, 1 if quick else 3)
+        rows.append(row(f"predictive step: N={N} ({N * sc.sim.T:.1f} s), K={K} points/stage, "
+                        f"sqp+daqp, {fb} fallbacks", float(np.median(ts)),
+                        float(np.percentile(ts, 99)), backend="sqp+daqp", M=N, constrained=True))
+    sub = calls[::8] if not quick else calls[::30]
+    for label, changes in (("sqp+osqp", {"qp": "osqp"}), ("ipopt (nlpsol, built once)",
+                                                          {"solver": "ipopt"}),
+                           ("sqpmethod+qrqp (nlpsol, built once)", {"solver": "sqpmethod"})):
+        seq = _sequencer(sc, **changes)
+        ts, fb = _replay_times(seq, sub)
+        rows.append(row(f"predictive step: N={N0}, K={K}, {label}, every 8th step, {fb} "
+                        "fallbacks", float(np.median(ts)), float(np.percentile(ts, 99)),
+                        backend=label.split(" ")[0], M=N0, constrained=True))
+    # the naive baseline: the same problems, Opti + IPOPT rebuilt per call
+    from mpcshare.sequencer.predictive.backends import make_solver
+
+    seq = _sequencer(sc)
+    naive = make_solver("naive", N0, sc.sim.T, K)
+    picks = calls[40:40 + (3 if quick else 8)]
+    ts = []
+    for c in picks:
+        seq.step(c["pose"], c["vel"], c["human"], c["anm"], c["alpha"], points=c["points"])
+        pr = seq.last_problem
+        t0 = time.perf_counter_ns()
+        naive.solve(pr, pr.braking_plan())
+        ts.append((time.perf_counter_ns() - t0) / 1000.0)
+    rows.append(row(f"predictive naive: N={N0}, K={K}, casadi.Opti + IPOPT rebuilt per call",
+                    float(np.median(ts)), float(np.percentile(ts, 99)), backend="naive",
+                    M=N0, constrained=True))
+    # a whole run against real time
+    from mpcshare.loop import make_loop
+
+    ratios = []
+    for _ in range(1 if quick else 3):
+        loop = make_loop(sc, "collaborative", 0, predictive=True)
+        res = loop.run()
+        ratios.append(res.records[-1].t / res.wall_time_s)
+    ratios.sort()
+    med = ratios[len(ratios) // 2]
+    rows.append(row(f"predictive whole run paper-obstacles: {med:.0f}x faster than real time "
+                    "(us of wall time per simulated s)", 1e6 / med, 1e6 / ratios[0]))
+    return rows
+
+
+def main(argv: list[str]) -> int:
+    """Print the table and the issue's ratios."""
+    import os
+
+    rows = run("--quick" in argv)
+    print(f"# predictive bench ({os.cpu_count()} cores, load {os.getloadavg()[0]:.1f})")
+    print(format_table(rows))
+    step = next(r for r in rows if r["name"].startswith("predictive step: N=25 (")
+                or r["name"].startswith("predictive step: N=25,"))
+    naive = next(r for r in rows if r["name"].startswith("predictive naive"))
+    print(f"naive / step median: {naive['median_us'] / step['median_us']:.0f}x")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,56 @@
+"""The predictive scheme's mediator and sequencer behind one ``step`` (issue 14).
+
+Glue between the layers, as :mod:`mpcshare.loop` is: the deliberative layer's ANM gives
+the VFH direction theta_c; :class:`~mpcshare.deliberative.predictive.PredictiveMediator`
+measures the indices along the predicted paths and slews alpha;
+:class:`~mpcshare.sequencer.predictive.sequencer.PredictiveSequencer` plans and checks.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+from mpcshare.deliberative.predictive import PredictiveMediator
+from mpcshare.scenario import Scenario
+from mpcshare.sequencer import SequencerStep
+from mpcshare.sequencer.predictive.sequencer import PredictiveSequencer
+
+
+class PredictiveLayer:
+    """The predictive scheme's mediator and sequencer behind one ``step`` (issue 14).
+
+    It takes the deliberative layer's output (the ANM's direction theta_c) and returns it
+    with the predictive mediator's indices and alpha in place of eq. 5's, and the
+    sequencer's step as a :class:`~mpcshare.sequencer.SequencerStep`.
+    """
+
+    def __init__(self, scenario: Scenario, T: float) -> None:
+        sc = scenario
+        self.mediator = PredictiveMediator(sc.mediator, sc.predictive, sc.platform, T)
+        self.sequencer = PredictiveSequencer(sc.predictive, sc.platform, T)
+        self.platform = sc.platform
+        self.v_nominal = sc.anm.v_nominal
+        self.last_mediator = None
+
+    def reset(self) -> None:
+        """Forget alpha, the plan and the memory."""
+        self.mediator.reset()
+        self.sequencer.reset()
+
+    def step(self, d, pose, vel, human, u_h, scan, fail):
+        """(deliberative output with the predictive alpha, SequencerStep)."""
+        theta_c = float("nan") if d.blocked else float(d.theta_c)
+        med = self.mediator.step(pose, human, theta_c, d.anm.points)
+        self.last_mediator = med
+        # The ANM goes at the human's speed (the paper's rule), or, while the person turns
+        # the platform on the spot, at the nominal speed scaled by the stick's deflection:
+        # they want to go somewhere, and alpha says who chooses the way.
+        pl = self.platform
+        stick = min(1.0, math.hypot(human[0] / pl.v_max, human[1] / pl.omega_max))
+        speed = max(abs(float(human[0])), stick * self.v_nominal)
+        ps = self.sequencer.step(pose, vel, human, (speed, theta_c), med.alpha, scan=scan,
+                                 fail=fail)
+        d = replace(d, alpha=med.alpha, phase=med.phase, p_h=med.p_h, p_c=med.p_c,
+                    d_h=med.d_h, d_c=med.d_c)
+        return d, SequencerStep(ps.u, ps.u - u_h, ps.status, ps.solve_us, ps.fallback)

@@ -1,0 +1,107 @@
+"""Parameters of the predictive sequencer (horizon-N MPC on the unicycle; issue 14)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Annotated, Literal
+
+from pydantic import ConfigDict, Field
+
+NonNeg = Annotated[float, Field(ge=0)]
+Pos = Annotated[float, Field(gt=0)]
+
+
+@dataclass(frozen=True)
+class PredictiveParams:
+    """The predictive sequencer: a horizon-N MPC over (v, omega) of the unicycle.
+
+    Attributes
+    ----------
+    horizon : int
+        N, stages of the plan, each one control period T long (25: 2.5 s at T = 0.1 s).
+    q : (float, float, float)
+        Weight of the tracking error X(j) - X_m(j) per stage, j = 1..N, for (x, y, theta)
+        in [1/m^2, 1/m^2, 1/rad^2] (the paper's Q_a).
+    r : (float, float)
+        Weight of the correction (v(j) - v_h(j), omega(j) - omega_h(j)) per stage in
+        [s^2/m^2, s^2/rad^2] (the paper's R_a, on the command the human's signal asked for).
+    smooth : (float, float)
+        Weight of the correction's change, Delta u(j) - Delta u_h(j) with
+        Delta u(j) = u(j) - u(j-1), j = 0..N-1 (u(-1) = u_h(-1) = the platform's velocities
+        now), in [s^2/m^2, s^2/rad^2]: a correction that comes on gently. (On the correction,
+        not on u, so that with alpha = 0 and nothing
+        near the plan is the human's command exactly.)
+    margin : float
+        Clearance in [m] the footprint keeps from every perceived point at every stage in
+        the plan's constraints (where the platform is already closer, no closer than now).
+    verify_margin : float
+        Clearance in [m] the exact check of a candidate plan asks for (between the stages
+        too, :attr:`verify_substeps`); below :attr:`margin`, so that the linearisation's
+        error is absorbed, above 0 so that the position controller's tracking is.
+    verify_substeps : int
+        Poses checked per stage by the exact check (the stage's end included).
+    points_per_stage : int
+        K, perceived points constrained per stage: the nearest to the stage's footprint at
+        the current guess in each of K sectors of bearing round it (the exact check sees
+        every point within reach).
+    max_iter : int
+        SQP iterations per step (each one QP); 1 is a real-time iteration.
+    tol : float
+        Step size |du|_inf below which the SQP stops, in [m/s] / [rad/s].
+    deadline : float
+        A solve longer than this in [s] is late: the step falls back (0: no deadline).
+    solver : {"sqp", "ipopt", "sqpmethod"}
+        The CasADi path (see :mod:`mpcshare.sequencer.predictive.backends`): ``sqp`` (our
+        SQP on CasADi's model Jacobians, dense QPs by DAQP), ``ipopt`` / ``sqpmethod``
+        (``casadi.nlpsol`` built once).
+    qp : {"daqp", "osqp"}
+        The QP solver inside ``sqp``.
+    memory : float
+        Perceived points that leave the laser's view are remembered until the platform
+        is this far from them, in [m] (:class:`mpcshare.safety.protective.ProtectiveField`).
+    alpha_band : float
+        Width of the blend into the correction phase on P_h (dimensionless): the predictive
+        mediator's alpha is eq. 5's times clip((P0 - P_h) / alpha_band, 0, 1), continuous
+        where eq. 5 jumps at P_h = P0 (:mod:`mpcshare.deliberative.predictive`).
+    alpha_rate : float
+        Largest rise of alpha per second [1/s] (alpha follows its target within it).
+    alpha_release : float
+        Largest fall of alpha per second [1/s]: slower than the rise, so that the ANM's
+        weight, once a danger is seen, does not drop while the person pauses or turns on
+        the spot and come back a moment later (the on/off pulses of eq. 5).
+    alpha_hold : float
+        Time in [s] the target must stay below alpha before alpha starts to fall (a
+        release delay: a danger seen a moment ago is still there).
+    anm_gain : float
+        Heading gain of the ANM's predicted path toward its direction, in [1/m] of travel
+        (the mediator's path) and times the speed in [1/s] (the sequencer's reference).
+    path_step : float
+        Spacing in [m] of the footprints swept along each signal's predicted path for the
+        non-collision indices.
+    """
+
+    __pydantic_config__ = ConfigDict(extra="forbid")
+    horizon: Annotated[int, Field(ge=2, le=200)] = 25
+    q: tuple[NonNeg, NonNeg, NonNeg] = (1.0, 1.0, 0.1)
+    r: tuple[Pos, Pos] = (0.05, 0.01)
+    smooth: tuple[NonNeg, NonNeg] = (0.5, 0.05)
+    margin: NonNeg = 0.03
+    verify_margin: NonNeg = 0.01
+    verify_substeps: Annotated[int, Field(ge=1, le=20)] = 2
+    points_per_stage: Annotated[int, Field(ge=4, le=64)] = 8
+    max_iter: Annotated[int, Field(ge=1, le=50)] = 3
+    tol: Pos = 1e-3
+    deadline: NonNeg = 0.05
+    solver: Literal["sqp", "ipopt", "sqpmethod"] = "sqp"
+    qp: Literal["daqp", "osqp"] = "daqp"
+    memory: NonNeg = 1.5
+    alpha_band: Pos = 0.2
+    alpha_rate: Pos = 2.0
+    alpha_release: Pos = 0.5
+    alpha_hold: NonNeg = 1.0
+    anm_gain: Pos = 3.0
+    path_step: Annotated[float, Field(ge=0.005)] = 0.05
+
+    def __post_init__(self) -> None:
+        if self.verify_margin > self.margin:
+            raise ValueError("verify_margin: must not exceed margin")

@@ -1,0 +1,246 @@
+"""The predictive sequencer (issue 14): minimal intervention, the footprint constraint, the
+terminal stop, agreement between its CasADi solvers, and the fallback discipline."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from mpcshare.execution.params import PlatformParams
+from mpcshare.execution.plant import Unicycle
+from mpcshare.sequencer.predictive import (
+    PredictiveParams,
+    PredictiveProblem,
+    command_profile,
+    rollout,
+)
+from mpcshare.sequencer.predictive.backends import make_solver
+from mpcshare.sequencer.predictive.backends.base import PredictiveSolver
+from mpcshare.sequencer.predictive.problem import (
+    FACE_NORMALS,
+    box_clearances,
+    face_rows,
+    face_values,
+    unicycle_step,
+)
+from mpcshare.sequencer.predictive.sequencer import BRAKE, SHIFTED, PredictiveSequencer
+from mpcshare.world import World
+from mpcshare.world.obstacles import Circle
+
+PL = PlatformParams()
+T = 0.1
+HL, HW = 0.5 * PL.length, 0.5 * PL.width
+
+
+def segment(x0, y0, x1, y1, spacing=0.01) -> np.ndarray:
+    n = max(2, int(math.hypot(x1 - x0, y1 - y0) / spacing) + 1)
+    return np.column_stack([np.linspace(x0, x1, n), np.linspace(y0, y1, n)])
+
+
+def drive(seq: PredictiveSequencer, points: np.ndarray, human, steps: int,
+          state=(0.0, 0.0, 0.0, 0.0, 0.0)):
+    """A kinematic closed loop: each step's first stage applied exactly; returns history."""
+    x = np.array(state[:3], dtype=float)
+    vel = np.array(state[3:], dtype=float)
+    hist = []
+    for k in range(steps):
+        cmd = human(k, x) if callable(human) else human
+        out = seq.step(x, vel, cmd, points=points)
+        hist.append((x.copy(), out))
+        vel = out.plan[0].copy()
+        x = unicycle_step(x, vel[0], vel[1], T)
+    return x, vel, hist
+
+
+def min_clearance(hist, points) -> float:
+    poses = np.array([h[0] for h in hist])
+    return float(box_clearances(poses, points, HL, HW).min())
+
+
+# -- minimal intervention ---------------------------------------------------------------
+
+@pytest.mark.parametrize("vel, human", [((0.3, 0.2), (0.3, 0.2)), ((0.0, 0.0), (0.08, -0.3)),
+                                        ((0.45, -0.5), (0.5, -0.9)), ((0.0, 0.0), (0.5, 1.2))])
+def test_free_space_alpha_zero_applies_the_human_command_exactly(vel, human):
+    # Nothing near and alpha = 0: the human's command (reachable within the acceleration
+    # limits) costs 0 and meets every constraint, so U = U_h to rounding.
+    seq = PredictiveSequencer(PredictiveParams(), PL, T)
+    far = segment(20.0, -1.0, 20.0, 1.0)  # beyond any reach
+    for pts in (np.zeros((0, 2)), far):
+        seq.reset()
+        out = seq.step((1.0, 2.0, 0.7), vel, human, alpha=0.0, points=pts)
+        assert not out.fallback and out.status == "solved"
+        want = np.clip(human, np.subtract(vel, [PL.a_max * T, PL.alpha_max * T]),
+                       np.add(vel, [PL.a_max * T, PL.alpha_max * T]))
+        np.testing.assert_allclose(out.plan[0], want, atol=1e-12)
+        if np.allclose(want, human):
+            np.testing.assert_allclose(out.u, out.u_h, atol=1e-12)
+        np.testing.assert_array_equal(out.plan[-1], 0.0)  # ends at rest
+
+
+# -- the wall, the stop and the way round ----------------------------------------------
+
+def test_wall_ahead_stick_forward_the_plan_stops_before_it():
+    wall = segment(1.2, -1.5, 1.2, 1.5)
+    seq = PredictiveSequencer(PredictiveParams(), PL, T)
+    x, vel, hist = drive(seq, wall, (PL.v_max, 0.0), 60)
+    for _, out in hist:  # every applied plan ends at rest, and is checked clear
+        np.testing.assert_array_equal(out.plan[-1], 0.0)
+        assert np.isfinite(out.u).all()
+    # It never comes within the exact check's margin, has (nearly) stopped in front of the
+    # wall, and not far from it: the plan went as far as it could.
+    assert min_clearance(hist, wall) >= PredictiveParams().verify_margin
+    assert x[0] + HL < 1.2 and abs(vel[0]) < 0.01
+    assert x[0] + HL > 1.2 - PredictiveParams().margin - 0.02
+
+
+def test_turning_the_stick_lets_it_go_round():
+    wall = segment(1.2, -0.6, 1.2, 0.6)
+    seq = PredictiveSequencer(PredictiveParams(), PL, T)
+    x, vel, hist = drive(seq, wall, (PL.v_max, 0.0), 40)
+    assert x[0] + HL < 1.2
+
+    def pursue(k, pose):  # the person now steers for a point beyond the wall's end
+        tx, ty = (1.2, 1.3) if pose[0] < 1.0 else (3.0, 1.3)
+        err = math.remainder(math.atan2(ty - pose[1], tx - pose[0]) - pose[2], math.tau)
+        return (0.3 * max(0.0, math.cos(err)), max(-1.2, min(1.2, 2.0 * err)))
+
+    x2, _, hist2 = drive(seq, wall, pursue, 150, state=(*x, *vel))
+    assert x2[0] > 1.8  # past the wall
+    assert min_clearance(hist + hist2, wall) > 0.0
+
+
+# -- the footprint constraint against the world's exact check --------------------------
+
+@given(x=st.floats(-2, 2), y=st.floats(-2, 2), th=st.floats(-4, 4),
+       px=st.floats(-2.5, 2.5), py=st.floats(-2.5, 2.5), r=st.floats(0.001, 0.3),
+       face=st.integers(0, 3))
+def test_face_constraint_never_says_free_where_the_world_says_contact(x, y, th, px, py, r,
+                                                                      face):
+    # The optimizer's row for any face, at margin r, holding means the footprint keeps
+    # clear of a disc of radius r round the point: World says no contact.
+    pose = np.array([[x, y, th]])
+    pts = np.array([[[px, py]]])
+    c, _ = face_rows(pose, pts, np.array([[face]]), HL, HW)
+    world = World([Circle(id="p", center=(px, py), radius=r)])
+    corners = Unicycle(PL).footprint(pose[0])
+    if c[0, 0] >= r:
+        assert world.collides(corners) is None
+        assert world.clearance(corners) > 0.0
+    # and the selection's largest face value is the same test (box distance <= exact)
+    best = face_values(pose, pts[0], HL, HW).max()
+    assert best <= box_clearances(pose, pts[0], HL, HW)[0, 0] + 1e-12
+
+
+def test_face_rows_gradient_matches_finite_differences():
+    rng = np.random.default_rng(3)
+    poses = rng.uniform(-1, 1, (5, 3))
+    pts = rng.uniform(-2, 2, (5, 4, 2))
+    faces = rng.integers(0, 4, (5, 4))
+    c, g = face_rows(poses, pts, faces, HL, HW)
+    for i in range(3):
+        d = np.zeros(3)
+        d[i] = 1e-7
+        cp, _ = face_rows(poses + d, pts, faces, HL, HW)
+        np.testing.assert_allclose((cp - c) / 1e-7, g[..., i], atol=1e-5)
+    assert FACE_NORMALS.shape == (4, 2)
+
+
+def test_exact_check_is_the_protective_stops_distance():
+    from mpcshare.safety.protective import point_clearances
+
+    rng = np.random.default_rng(0)
+    poses = rng.uniform(-1, 1, (20, 3))
+    pts = rng.uniform(-1.5, 1.5, (30, 2))
+    np.testing.assert_allclose(box_clearances(poses, pts, HL, HW),
+                               point_clearances(poses, pts, HL, HW), atol=1e-12)
+
+
+# -- the solvers agree ------------------------------------------------------------------
+
+def wall_problem(N=12) -> PredictiveProblem:
+    wall = segment(0.75, -1.0, 0.75, 1.0)
+    u0 = (0.3, 0.0)
+    uh = command_profile((0.5, 0.2), u0, N, T, PL)
+    return PredictiveProblem(np.zeros(3), u0, rollout(np.zeros(3), uh, T)[1:], uh, wall, T, PL)
+
+
+@pytest.mark.parametrize("name, opts", [("sqp", {"qp": "daqp", "max_iter": 30,
+                                                 "reselect": False, "tol": 1e-7}),
+                                        ("sqp", {"qp": "osqp", "max_iter": 30,
+                                                 "reselect": False, "tol": 1e-7}),
+                                        ("ipopt", {}), ("sqpmethod", {}), ("naive", {})])
+def test_casadi_solvers_reach_the_same_plan(name, opts):
+    # From the same safe start (the stop), so that every solver holds the same faces.
+    pr = wall_problem()
+    start = pr.braking_plan()
+    ref = make_solver("ipopt", pr.N, T, 8).solve(pr, start)
+    sol = make_solver(name, pr.N, T, 8, **opts).solve(pr, start)
+    assert sol.status == "solved" and ref.status == "solved"
+    assert pr.cost(ref.u) > 1e-3  # the wall binds
+    assert pr.cost(sol.u) == pytest.approx(pr.cost(ref.u), rel=1e-4)
+    assert pr.verify(sol.u)
+    assert pr.violation(sol.u) < 1e-6
+
+
+# -- the fallback discipline ------------------------------------------------------------
+
+class Raising(PredictiveSolver):
+    def solve(self, problem, guess):
+        raise RuntimeError("solver crashed")
+
+
+def test_injected_failure_falls_back_to_the_shifted_plan_then_brakes():
+    seq = PredictiveSequencer(PredictiveParams(), PL, T)
+    pts = segment(3.0, -1.0, 3.0, 1.0)
+    first = seq.step((0, 0, 0), (0.3, 0.0), (0.3, 0.0), points=pts)
+    assert not first.fallback
+    out = seq.step((0.03, 0, 0), tuple(first.plan[0]), (0.3, 0.0), points=pts,
+                   fail="injected_failure")
+    assert out.fallback and out.status == f"injected_failure+{SHIFTED}"
+    np.testing.assert_allclose(out.plan[:-1], first.plan[1:])
+    assert seq.fallbacks == 1
+    seq.reset()  # no previous plan: brake within a_max
+    out = seq.step((0, 0, 0), (0.4, 0.5), (0.4, 0.0), points=pts, fail="injected_failure")
+    assert out.status == f"injected_failure+{BRAKE}" and seq.fallbacks == 1
+    np.testing.assert_allclose(out.plan[0], [0.4 - PL.a_max * T, 0.5 - PL.alpha_max * T])
+
+
+def test_a_crash_a_late_solve_and_nan_input_fall_back_with_finite_output():
+    seq = PredictiveSequencer(PredictiveParams(), PL, T)
+    seq.solver = Raising()
+    out = seq.step((0, 0, 0), (0.2, 0.0), (0.3, 0.0), points=np.zeros((0, 2)))
+    assert out.fallback and out.status.startswith("error: RuntimeError")
+    late = PredictiveSequencer(dataclasses.replace(PredictiveParams(), deadline=1e-12), PL, T)
+    out = late.step((0, 0, 0), (0.2, 0.0), (0.3, 0.0), points=np.zeros((0, 2)))
+    assert out.fallback and out.status == f"late+{BRAKE}"
+    out = late.step((np.nan, 0, 0), (0.2, 0.0), (0.3, 0.0), points=np.zeros((0, 2)))
+    assert out.fallback and out.status.startswith("nonfinite_input")
+    for o in (out,):
+        assert np.isfinite(o.u).all() and np.isfinite(o.plan).all()
+    assert seq.fallbacks == 1 and late.fallbacks == 2
+
+
+def test_unverified_plan_is_not_applied():
+    # A solver returning a plan through the wall: the exact check refuses it.
+    class Through(PredictiveSolver):
+        def solve(self, problem, guess):
+            from mpcshare.sequencer.predictive.solution import PredictiveSolution
+
+            u = command_profile((0.5, 0.0), tuple(problem.u0), problem.N, T, PL)
+            return PredictiveSolution(u, problem.rollout(u), "solved", 1, 0.0, "through")
+
+    seq = PredictiveSequencer(PredictiveParams(), PL, T)
+    seq.solver = Through()
+    out = seq.step((0, 0, 0), (0.5, 0.0), (0.5, 0.0), points=segment(1.0, -1, 1.0, 1))
+    assert out.fallback and out.status == f"unverified+{BRAKE}"
+
+
+def test_params_reject_a_verify_margin_above_the_margin():
+    with pytest.raises(ValueError, match="verify_margin"):
+        PredictiveParams(margin=0.01, verify_margin=0.02)
