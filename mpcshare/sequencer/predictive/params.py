@@ -89,7 +89,7 @@ class PredictiveParams:
     verify_margin: NonNeg = 0.01
     verify_substeps: Annotated[int, Field(ge=1, le=20)] = 2
     points_per_stage: Annotated[int, Field(ge=4, le=64)] = 8
-    max_iter: Annotated[int, Field(ge=1, le=50)] = 3
+    max_iter: Annotated[int, Field(ge=1, le=50)] = 1
     tol: Pos = 1e-3
     deadline: NonNeg = 0.05
     solver: Literal["sqp", "ipopt", "sqpmethod"] = "sqp"

@@ -42,6 +42,11 @@ import numpy as np
 
 from mpcshare.execution.params import PlatformParams
 
+#: Points farther than this [m] beyond the footprint's circumcircle (and the margin) from
+#: every pose of the guess are not constrained in that step's QPs: one QP step moves the
+#: plan by less, and the exact check (:meth:`PredictiveProblem.verify`) sees every point.
+SELECT_RANGE = 0.3
+
 #: Body-frame outward normals and half extents' index (0: half length, 1: half width) of
 #: the footprint's faces: front, rear, left, right.
 FACE_NORMALS = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
@@ -385,15 +390,25 @@ class PredictiveProblem:
         pts = np.zeros((N, K, 2))
         faces = np.zeros((N, K), dtype=np.int64)
         lower = np.full((N, K), -np.inf)
-        m = self.near.shape[0]
+        poses = np.vstack([self.x0[None, :], guess_poses])
+        # Only points within SELECT_RANGE of the footprint's circumcircle somewhere along
+        # the guess can be active after a step (the exact check sees every point).
+        r = math.hypot(self.half_length, self.half_width) + self.margin + SELECT_RANGE
+        near = self.near
+        if near.shape[0]:
+            d2 = ((near[None, :, 0] - poses[:, 0:1]) ** 2
+                  + (near[None, :, 1] - poses[:, 1:2]) ** 2).min(axis=0)
+            keep = np.flatnonzero(d2 <= r * r)
+            near = near[keep]
+        m = near.shape[0]
         if m == 0:
             return pts, faces, lower
-        poses = np.vstack([self.x0[None, :], guess_poses])
+        box0 = self.box0[keep]
         hl, hw = self.half_length, self.half_width
         c = np.cos(poses[:, 2])[:, None]
         s = np.sin(poses[:, 2])[:, None]
-        dx = self.near[None, :, 0] - poses[:, 0:1]
-        dy = self.near[None, :, 1] - poses[:, 1:2]
+        dx = near[None, :, 0] - poses[:, 0:1]
+        dy = near[None, :, 1] - poses[:, 1:2]
         bx = c * dx + s * dy
         by = c * dy - s * dx
         ex = np.abs(bx) - hl
@@ -426,12 +441,12 @@ class PredictiveProblem:
         idx[r_i, srt[r_i, c_i]] = order[r_i, c_i]
         have[r_i, srt[r_i, c_i]] = True
         rows = np.arange(N)[:, None]
-        pts[:] = self.near[idx]
+        pts[:] = near[idx]
         faces[:] = face_at[rows, idx]
         # A row asks for the margin, or no more than X(0) has, or than the guess has where it
         # is closer but clear (a guess that is safe is then feasible: the SQP starts there).
         c_guess, _ = face_rows(guess_poses, pts, faces, self.half_length, self.half_width)
-        need = np.minimum(self.margin, self.box0[idx] - 1e-3)
+        need = np.minimum(self.margin, box0[idx] - 1e-3)
         need = np.where(c_guess > 0.0, np.minimum(need, c_guess - 1e-4), need)
         lower[:] = np.where(have, need, -np.inf)
         return pts, faces, lower

@@ -205,8 +205,10 @@ class PredictiveSequencer:
         # shifted and the stop that passes the exact check (the stop if none does).
         shifted = self._shifted()
         cands = [pr.u_ref] + ([shifted] if shifted is not None else [])
-        safe = [c for c in cands if pr.verify(c, tol=0.05)]
-        guess = min(safe, key=pr.cost) if safe else pr.braking_plan()
+        cands.sort(key=pr.cost)
+        guess = next((c for c in cands if pr.verify(c, tol=0.05)), None)
+        if guess is None:
+            guess = pr.braking_plan()
         try:
             sol: PredictiveSolution | None = self.solver.solve(pr, guess)
         except Exception as e:  # a solver's crash is a status, not the loop's end
