@@ -43,8 +43,8 @@ import numpy as np
 from mpcshare.execution.params import PlatformParams
 
 #: Points farther than this [m] beyond the footprint's circumcircle (and the margin) from
-#: every pose of the guess are not constrained in that step's QPs: one QP step moves the
-#: plan by less, and the exact check (:meth:`PredictiveProblem.verify`) sees every point.
+#: every pose of the guess and of the reference are not constrained in that step's QPs (the
+#: exact check, :meth:`PredictiveProblem.verify`, sees every point).
 SELECT_RANGE = 0.3
 
 #: Body-frame outward normals and half extents' index (0: half length, 1: half width) of
@@ -392,12 +392,14 @@ class PredictiveProblem:
         lower = np.full((N, K), -np.inf)
         poses = np.vstack([self.x0[None, :], guess_poses])
         # Only points within SELECT_RANGE of the footprint's circumcircle somewhere along
-        # the guess can be active after a step (the exact check sees every point).
+        # the guess or the reference (the step goes from the one toward the other) can be
+        # active after a step (the exact check sees every point).
         r = math.hypot(self.half_length, self.half_width) + self.margin + SELECT_RANGE
         near = self.near
         if near.shape[0]:
-            d2 = ((near[None, :, 0] - poses[:, 0:1]) ** 2
-                  + (near[None, :, 1] - poses[:, 1:2]) ** 2).min(axis=0)
+            around = np.vstack([poses, self.x_ref])
+            d2 = ((near[None, :, 0] - around[:, 0:1]) ** 2
+                  + (near[None, :, 1] - around[:, 1:2]) ** 2).min(axis=0)
             keep = np.flatnonzero(d2 <= r * r)
             near = near[keep]
         m = near.shape[0]
