@@ -628,3 +628,62 @@ def plot_rates_and_spreads(
     fig.legend(loc="outside lower center", ncol=max(1, len(series)), fontsize=8)
     fig.suptitle(title, fontsize=9)
     return fig
+
+
+def plot_assessment(res: Any, max_points: int = 150_000, title: str = "") -> Figure:
+    """An assessed recording: its scans along the path, alpha, corrections and stops.
+
+    The returns of the scans at their poses accumulate into a map; the recorded path is
+    coloured by alpha; markers show where the assist would have corrected or stopped.
+
+    Parameters
+    ----------
+    res : mpcshare.assess.AssessResult
+        The assessment (its recording's scans at their poses, its records).
+    max_points : int
+        At most this many returns are drawn (every j-th scan's, evenly).
+    """
+    rec = res.recording
+    fig, ax = plt.subplots(figsize=(8.0, 7.0))
+    total = sum(int(np.count_nonzero(s.valid())) for s in rec.scans)
+    every = max(1, int(math.ceil(total / max_points)))
+    pts = [s.hit_points() for s in rec.scans[::every]]
+    pts = [p for p in pts if len(p)]
+    if pts:
+        p = np.vstack(pts)
+        ax.scatter(p[:, 0], p[:, 1], s=0.3, c="0.55", lw=0, rasterized=True,
+                   label=f"returns (every {every}. scan)" if every > 1 else "returns")
+    col = res.column
+    x, y, alpha = col("x"), col("y"), col("alpha")
+    if len(x) > 1:
+        seg = np.stack([np.column_stack([x[:-1], y[:-1]]), np.column_stack([x[1:], y[1:]])],
+                       axis=1)
+        lc = LineCollection(seg, cmap="viridis", norm=plt.Normalize(0.0, 1.0), lw=2.2,
+                            zorder=2)
+        lc.set_array(alpha[:-1])
+        ax.add_collection(lc)
+        fig.colorbar(lc, ax=ax, shrink=0.75, label="alpha (ANM's weight)")
+    corr = col("phase") == "correction"
+    stop = col("stopped")
+    hit = col("would_hit")
+    if np.any(hit):
+        ax.scatter(x[hit], y[hit], s=3, c="tab:orange", lw=0, zorder=1,
+                   label=f"recorded motion meets a return within {res.lookahead:g} m "
+                         f"({int(hit.sum())})")
+    if np.any(corr):
+        ax.scatter(x[corr], y[corr], s=14, marker="^", c="tab:blue", zorder=3,
+                   label=f"assist corrects ({int(corr.sum())})")
+    if np.any(stop):
+        ax.scatter(x[stop], y[stop], s=30, marker="X", c="tab:red", zorder=4,
+                   label=f"assist stops ({int(stop.sum())})")
+    if len(x):
+        ax.plot(x[0], y[0], "o", c="k", ms=6, label="start")
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(loc="best", fontsize=7, markerscale=1.5)
+    ax.set_title(title or f"{Path(rec.source).name}: {len(rec)} scans, {res.scheme} scheme "
+                 f"({res.command_source})", fontsize=9)
+    fig.tight_layout()
+    return fig

@@ -1,7 +1,7 @@
 """The ``mpcshare`` command line.
 
 Subcommands: ``scenarios``, ``run``, ``figures``, ``sweep``, ``bench``, ``drive``, ``replay``,
-``ros``, ``generate``.
+``ros``, ``generate``, ``map``, ``assess``.
 Bad input of any kind is one line ``error: FILE: KEY: message`` on stderr and exit code 2;
 a run that ends in a collision is an outcome, not an error (exit 0).
 
@@ -31,6 +31,8 @@ COMMANDS: tuple[str, ...] = (
     "replay",
     "ros",
     "generate",
+    "map",
+    "assess",
 )
 
 

@@ -1,0 +1,111 @@
+"""``mpcshare assess RECORDING --out DIR``: what the assist would have done on a recording."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+#: The scenario whose layers' parameters an assessment uses by default (its world is not).
+DEFAULT_SCENARIO = "paper-doorway"
+SCHEMES = ("paper",)
+
+
+def add_parser(sub: Any) -> argparse.ArgumentParser:
+    """Add ``assess`` to the subcommands."""
+    sp = sub.add_parser(
+        "assess", help="run the deliberative layer and the sequencer open-loop on a recording")
+    sp.add_argument("recording", help="ROS 1 .bag, ROS 2 bag folder, or CARMEN log (.gz)")
+    sp.add_argument("--out", required=True, help="output folder")
+    sp.add_argument("--scan", default=None, help="scan topic (or CARMEN message)")
+    sp.add_argument("--odom", default=None, help="odometry topic, or /tf")
+    sp.add_argument("--cmd", default=None, help="command topic (Twist, TwistStamped or Joy)")
+    sp.add_argument("--scheme", default="paper", help="shared-control scheme (paper)")
+    sp.add_argument("--scenario", default=DEFAULT_SCENARIO,
+                    help="scenario whose platform and layer parameters are used "
+                         f"(default {DEFAULT_SCENARIO}; its obstacles are not)")
+    sp.add_argument("--mode", choices=["collaborative", "human", "anm"],
+                    default="collaborative")
+    sp.add_argument("--sequencer", dest="backend", default=None,
+                    help="riccati, casadi, osqp, qpsolvers:NAME")
+    sp.add_argument("--horizon", type=int, default=None, help="sequencer horizon M")
+    sp.add_argument("--set", dest="overrides", action="append", default=[],
+                    metavar="KEY=VALUE", help="override a scenario value (repeatable)")
+    sp.add_argument("--period", type=float, default=None,
+                    help="scan period [s] for a recording without time stamps (0.2)")
+    sp.add_argument("--no-figure", action="store_true", help="skip assess.png")
+    return sp
+
+
+def handle(args: argparse.Namespace) -> int:
+    """Assess the recording; write trace.csv, summary.json (last) and assess.png."""
+    import csv
+    import io
+    import json
+    import math
+    from pathlib import Path
+
+    from tqdm import tqdm
+
+    from mpcshare.assess import ASSESS_COLUMNS, assess, summarize_assessment, trace_rows
+    from mpcshare.atomic import OutputError, atomic_write_files
+    from mpcshare.errors import InputError
+    from mpcshare.loop import make_loop
+    from mpcshare.scenario import load_scenario
+    from mpcshare.sequencer import BackendNotFound
+    from mpcshare.world.recordings import DEFAULT_PERIOD, read_recording
+
+    if args.scheme not in SCHEMES:
+        raise InputError("argument", "--scheme",
+                         f"unknown scheme {args.scheme!r} (available: {', '.join(SCHEMES)})")
+    if args.horizon is not None and args.horizon < 1:
+        raise InputError("argument", "--horizon", "must be >= 1")
+    period = DEFAULT_PERIOD if args.period is None else args.period
+    if not (math.isfinite(period) and period > 0):
+        raise InputError("argument", "--period", f"must be > 0 [s], got {period}")
+    sc = load_scenario(args.scenario, list(args.overrides))
+    try:
+        loop = make_loop(sc, mode=args.mode, seed=0, backend=args.backend,
+                         horizon=args.horizon)
+    except BackendNotFound as e:
+        raise InputError("argument", "--sequencer", str(e)) from None
+    except (ImportError, KeyError, ValueError) as e:
+        raise InputError(sc.source, "(scenario)", str(e)) from None
+    rec = read_recording(args.recording, scan=args.scan, odom=args.odom, cmd=args.cmd,
+                         period=period)
+    with tqdm(total=len(rec), unit="scan", desc="assess", disable=not sys.stderr.isatty(),
+              leave=False) as bar:
+        res = assess(rec, loop, scheme=args.scheme, progress=bar.update)
+    summary = summarize_assessment(res)
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputError(str(out), "--out", f"cannot create folder: {e.strerror}") from None
+    if not args.no_figure:
+        from mpcshare import plotting
+
+        try:
+            plotting.save_figure(plotting.plot_assessment(res), out / "assess.png")
+        except OSError as e:
+            raise InputError(str(out / "assess.png"), "--out", e.strerror or "cannot write") \
+                from None
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(ASSESS_COLUMNS)
+    w.writerows(trace_rows(res))
+    try:
+        atomic_write_files([(out / "trace.csv", buf.getvalue()),
+                            (out / "summary.json", json.dumps(summary, indent=2) + "\n")])
+    except OutputError as e:
+        raise InputError(str(e.filename), "--out", e.strerror or "cannot write") from None
+    s = summary
+    speed = f"{s['speedup']:.0f}x the recording's pace" if s["speedup"] else "no duration"
+    mc = s["min_clearance_m"]
+    clear = "none (no returns)" if mc is None else f"{mc:.3f} m"
+    print(f"{args.recording}: {s['scans']} scans ({s['command_source']}); alpha mean "
+          f"{s['mean_alpha']:.3f}, max {s['max_alpha']:.2f}; correction in "
+          f"{100 * s['correction_fraction']:.1f}% of scans, stop in "
+          f"{100 * s['stopped_fraction']:.1f}%; min clearance {clear}; "
+          f"{s['wall_time_s']:.2f} s ({speed}); outputs in {out}")
+    return 0

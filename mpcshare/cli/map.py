@@ -1,0 +1,61 @@
+"""``mpcshare map RECORDING --out MAP.yaml``: an occupancy grid built from a recording."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+
+def add_parser(sub: Any) -> argparse.ArgumentParser:
+    """Add ``map`` to the subcommands."""
+    sp = sub.add_parser("map", help="an occupancy grid (map_server YAML + PGM) from a recording")
+    sp.add_argument("recording", help="ROS 1 .bag, ROS 2 bag folder, or CARMEN log (.gz)")
+    sp.add_argument("--out", required=True, metavar="MAP.yaml",
+                    help="the map's YAML file (the PGM is written beside it)")
+    sp.add_argument("--resolution", type=float, default=0.05, help="cell size [m]")
+    sp.add_argument("--scan", default=None, help="scan topic (or CARMEN message)")
+    sp.add_argument("--odom", default=None, help="odometry topic, or /tf")
+    sp.add_argument("--max-clear", type=float, default=None, metavar="M",
+                    help="longest beam a no-return clears [m] (default: its range_max)")
+    return sp
+
+
+def handle(args: argparse.Namespace) -> int:
+    """Build the map and write it whole (PGM first, then the YAML naming it)."""
+    from tqdm import tqdm
+
+    from mpcshare.errors import InputError
+    from mpcshare.world.mapping import MapParams, build_map
+    from mpcshare.world.maps import save_map
+    from mpcshare.world.recordings import read_recording
+
+    res = args.resolution
+    if not (math.isfinite(res) and res > 0):
+        raise InputError("argument", "--resolution", f"must be > 0 [m], got {res}")
+    mc = args.max_clear
+    if mc is not None and not (math.isfinite(mc) and mc > 0):
+        raise InputError("argument", "--max-clear", f"must be > 0 [m], got {mc}")
+    out = Path(args.out)
+    if out.suffix not in (".yaml", ".yml"):
+        raise InputError(str(out), "--out", "the map's YAML file must end in .yaml or .yml")
+    t0 = time.perf_counter()
+    rec = read_recording(args.recording, scan=args.scan, odom=args.odom)
+    params = MapParams(resolution=float(res), max_clear=mc)
+    with tqdm(total=len(rec), unit="scan", desc="map", disable=not sys.stderr.isatty(),
+              leave=False) as bar:
+        try:
+            built = build_map(rec.scans, params, progress=bar.update)
+        except ValueError as e:
+            raise InputError(str(args.recording), "--resolution",
+                             str(e).split(": ", 1)[-1]) from None
+    grid = built.grid()
+    save_map(grid, out)
+    dt = time.perf_counter() - t0
+    print(f"{out}: {grid.width} x {grid.height} cells of {res:g} m from {len(rec)} scans "
+          f"({rec.topics.get('scan')}, poses: {rec.pose_source}); "
+          f"{int(grid.occupied.sum())} occupied, {int(grid.free.sum())} free; {dt:.1f} s")
+    return 0

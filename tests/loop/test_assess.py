@@ -1,0 +1,158 @@
+"""``mpcshare assess``: open-loop on a recording of a simulated run, the closed loop's numbers.
+
+A closed-loop run of paper-obstacles (collaborative) is recorded as the scans the loop used,
+the platform's poses and the human's commands; assessing that recording must give back the
+loop's U_h, P_h, P_c, alpha and phase at every step, and a clearance to the scan's returns
+that is never below the loop's clearance to the true obstacles (returns lie on surfaces).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+from mpcshare.assess import assess, footprint_clearance, summarize_assessment
+from mpcshare.cli import main
+from mpcshare.human import HumanInput, joystick_to_command
+from mpcshare.loop import make_loop
+from mpcshare.scenario import load_scenario
+from mpcshare.world.recordings import Recording, read_recording, write_bag
+
+SCENARIO = "paper-obstacles"
+
+
+def closed_loop_recording(overrides=()):
+    """Run the closed loop; return its records and a Recording of what it sensed and did."""
+    sc = load_scenario(SCENARIO, list(overrides))
+    loop = make_loop(sc)
+    records, scans, poses, cmds = [], [], [], []
+    for rec in loop.iterate():
+        records.append(rec)
+        scans.append(loop.last_scan)
+        poses.append([rec.x, rec.y, rec.theta])
+        cmds.append(joystick_to_command(HumanInput(rec.t, rec.jv, rec.jw, True), sc.platform))
+    recording = Recording(source="<closed loop>", format="memory", scans=scans,
+                          poses=np.array(poses), mount=(sc.laser.mount_x, 0.0, 0.0),
+                          commands=np.array(cmds), command_kind="twist",
+                          pose_source="simulation", topics={"scan": "/scan"})
+    return sc, records, recording
+
+
+@pytest.fixture(scope="module")
+def run():
+    return closed_loop_recording()
+
+
+def _check_equal(records, res, atol):
+    assert len(res.records) == len(records)
+    for name in ("uh_x", "uh_y", "uh_theta", "p_h", "p_c", "d_h", "d_c", "alpha",
+                 "u_x", "u_y", "u_theta"):
+        got = res.column(name)
+        want = np.array([getattr(r, name) for r in records])
+        np.testing.assert_allclose(got, want, atol=atol, rtol=0, err_msg=name)
+    assert list(res.column("phase")) == [r.phase for r in records]
+
+
+def test_assess_gives_the_closed_loops_alpha_back(run):
+    sc, records, recording = run
+    res = assess(recording, make_loop(sc))
+    # The loop corrects the human near C: the claim is not met trivially by alpha = 0.
+    assert max(r.alpha for r in records) > 0.9
+    _check_equal(records, res, atol=1e-12)
+
+
+def test_assess_clearance_to_the_returns_bounds_the_true_clearance():
+    # Without range noise every return lies on a surface the laser sees: the footprint's
+    # distance to the returns is never below its distance to the obstacles; and on the
+    # approaches to C (x <= 3.25, C ahead) and to the doorway (5.0 <= x <= 5.9), where the
+    # nearest obstacle is in the laser's view, it is that distance to within the beams'
+    # spacing. (Beside and behind, the scan does not see it: no equality there.)
+    sc, records, recording = closed_loop_recording(["laser.noise_std=0.0"])
+    res = assess(recording, make_loop(sc))
+    ours = res.column("clearance")
+    loop = np.array([r.clearance for r in records])
+    assert np.all(ours >= loop - 1e-9)
+    x = np.array([r.x for r in records])
+    ahead = (loop < 1.0) & (((x >= 2.0) & (x <= 3.25)) | ((x >= 5.0) & (x <= 5.9)))
+    assert ahead.sum() > 50
+    gap = ours[ahead] - loop[ahead]
+    # LMS200 0.5 deg beams. Measured: median 0.2 mm, 90th percentile 1.8 mm, largest 30 mm
+    # (where the footprint's nearest point on C is at the edge of the laser's view).
+    assert np.median(gap) < 0.002
+    assert np.percentile(gap, 90) < 0.01
+
+
+@pytest.mark.parametrize("version", [1, 2])
+def test_assess_through_a_bag_matches_to_float32(tmp_path, run, version):
+    sc, records, recording = run
+    bag = tmp_path / ("run.bag" if version == 1 else "run")
+    write_bag(bag, recording.scans, recording.poses, recording.commands, version=version,
+              mount=recording.mount)
+    rec = read_recording(bag)
+    res = assess(rec, make_loop(sc))
+    # Ranges travel as float32 (about 1e-7 m); headings as quaternions.
+    assert [r.phase for r in res.records] == [r.phase for r in records]
+    np.testing.assert_allclose(res.column("alpha"), [r.alpha for r in records], atol=1e-4)
+
+
+def test_footprint_clearance_is_the_distance_to_the_nearest_point():
+    sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    assert footprint_clearance(sq, np.array([[2.0, 0.5], [0.5, 3.0]])) == pytest.approx(1.0)
+    assert footprint_clearance(sq, np.array([[2.0, 2.0]])) == pytest.approx(math.sqrt(2))
+    assert footprint_clearance(sq, np.array([[0.5, 0.5], [5.0, 5.0]])) == 0.0
+    assert footprint_clearance(sq, np.zeros((0, 2))) == math.inf
+
+
+def test_motion_between_poses_stands_in_for_a_missing_command(run):
+    # The same run without its commands: U_h from the recorded motion, which is the plant's
+    # (not the human's) motion, so alpha differs, but a straight stretch gives its speed back.
+    sc, records, recording = run
+    bare = Recording(source="<bare>", format="memory", scans=recording.scans,
+                     poses=recording.poses, pose_source="simulation")
+    res = assess(bare, make_loop(sc))
+    assert res.command_source == "motion between poses"
+    v = np.hypot(np.diff(recording.poses[:, 0]), np.diff(recording.poses[:, 1])) / sc.sim.T
+    np.testing.assert_allclose(np.abs(res.column("v_h")[:-1]), v, rtol=1e-3, atol=1e-9)
+
+
+def test_assess_command_writes_trace_summary_and_figure(tmp_path, capsys, run):
+    sc, records, recording = run
+    bag = tmp_path / "run.bag"
+    write_bag(bag, recording.scans, recording.poses, recording.commands,
+              mount=recording.mount)
+    out = tmp_path / "out"
+    assert main(["assess", str(bag), "--out", str(out), "--scenario", SCENARIO]) == 0
+    assert "outputs in" in capsys.readouterr().out
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["scans"] == len(records)
+    assert summary["command_source"] == "twist /cmd_vel"
+    assert summary["max_alpha"] == pytest.approx(max(r.alpha for r in records), abs=1e-4)
+    with open(out / "trace.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == len(records)
+    assert {"p_h", "p_c", "d_h", "d_c", "alpha", "phase", "uh_x", "u_x", "clearance",
+            "would_hit", "solve_us"} <= set(rows[0])
+    assert (out / "assess.png").stat().st_size > 10_000
+    res = assess(read_recording(bag), make_loop(sc))
+    assert summary["correction_fraction"] == summarize_assessment(res)["correction_fraction"]
+
+
+@pytest.mark.parametrize("argv,match", [
+    (["--scheme", "nope"], "--scheme: unknown scheme 'nope'"),
+    (["--cmd", "/scan"], "not geometry_msgs/msg/Twist or"),
+    (["--scan", "/nothere"], "no topic '/nothere'"),
+    (["--period", "-1"], "--period: must be > 0"),
+])
+def test_assess_bad_arguments_are_one_error_line(tmp_path, capsys, run, argv, match):
+    _, _, recording = run
+    bag = tmp_path / "r.bag"
+    write_bag(bag, recording.scans[:5], recording.poses[:5], recording.commands[:5])
+    out = tmp_path / "out"
+    assert main(["assess", str(bag), "--out", str(out), *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and match in err and err.count("\n") == 1
+    assert not (out / "summary.json").exists()
