@@ -687,3 +687,49 @@ def plot_assessment(res: Any, max_points: int = 150_000, title: str = "") -> Fig
                  f"({res.command_source})", fontsize=9)
     fig.tight_layout()
     return fig
+
+
+def plot_building_trials(grid: Any, groups: Sequence[tuple[str, Sequence[dict[str, Any]]]],
+                         title: str = "") -> Figure:
+    """A map built from a recording, one panel per scheme: each trial's path and outcome.
+
+    Parameters
+    ----------
+    grid : mpcshare.world.OccupancyGrid
+        The building's map (occupied black, free white, unknown grey).
+    groups : sequence of (label, trials)
+        Each trial a dict with ``xy`` (its path, (k, 2) [m]), ``route`` (the human's
+        waypoints) and ``termination`` (marked with ``OUTCOME_MARK``); ``freeze`` trials
+        get an orange ring.
+    """
+    n = max(len(groups), 1)
+    fig, axes = plt.subplots(1, n, figsize=(6.2 * n, 6.0), layout="constrained", squeeze=False)
+    px = np.where(grid.occupied, 0.0, np.where(grid.free, 1.0, 0.8))
+    c = grid.corners()
+    extent = (c[:, 0].min(), c[:, 0].max(), c[:, 1].min(), c[:, 1].max())
+    term_color = {"goal": "tab:green", "collision": "tab:red", "fall": "tab:purple",
+                  "timeout": "tab:orange", "stopped": "tab:orange"}
+    for ax, (label, trials) in zip(axes[0], groups, strict=False):
+        ax.imshow(px, origin="lower", extent=extent, cmap="gray", vmin=0, vmax=1,
+                  interpolation="nearest")
+        counts: dict[str, int] = {}
+        for t in trials:
+            route = np.asarray(t["route"], dtype=float)
+            ax.plot(route[:, 0], route[:, 1], ":", c="0.6", lw=0.6)
+            xy = np.asarray(t["xy"], dtype=float)
+            col = term_color.get(t["termination"], "k")
+            ax.plot(xy[:, 0], xy[:, 1], "-", c=col, lw=0.9, alpha=0.85)
+            ax.plot(xy[0, 0], xy[0, 1], "o", c="k", ms=2.5)
+            mark, mcol = OUTCOME_MARK.get(t["termination"], ("o", "k"))
+            ax.plot(xy[-1, 0], xy[-1, 1], mark, c=mcol, ms=7, mec="k", mew=0.4)
+            if t.get("freeze"):
+                ax.plot(xy[-1, 0], xy[-1, 1], "o", ms=11, mfc="none", mec="tab:orange", mew=1.2)
+            counts[t["termination"]] = counts.get(t["termination"], 0) + 1
+        summary = ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
+        ax.set_title(f"{label}: {summary}", fontsize=9)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_aspect("equal")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return fig

@@ -1,0 +1,210 @@
+"""Study (issue 16, item 4): the schemes in real floor plans, on maps built from real logs.
+
+For each of the three Radish logs in ``../shared/realdata`` (Intel lab, Freiburg 079, ACES;
+SLAM-corrected poses) a map is built at 5 cm (``mpcshare map``: log-odds, into
+``runs/buildings/``). On each map, N start/goal pairs are drawn on free space from a seeded
+generator and the human model's route between them is found by A* on the grid's free cells
+with clearance (:mod:`mpcshare.world.gridroute`: at least 0.4 m from anything occupied or
+unknown, preferring 0.8 m). The human follows it with tremor (0.08 RMS, 4-8 Hz) and
+attention lapses (0.05 per s, 1 s); the platform and every layer are paper-doorway's (the
+paper's 0.55 x 0.65 m platform). Every scheme that exists runs each pair, collaborative,
+beside the human alone (mode ``human``: alpha = 0) as the reference. Outcomes
+(:mod:`mpcshare.sweep.buildings`): success, collision, fall, freeze (5 s standing still away
+from the goal), timeout, mean |U - U_h|, alpha's total variation, with Wilson intervals.
+
+    nice -n 10 python experiments/study_buildings.py figures
+
+writes ``figures/studies/buildings.md`` and ``figures/studies/buildings_<building>.png``.
+Without ``../shared/realdata`` it says so in one line and writes nothing.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing
+import os
+import sys
+import time
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mpcshare import plotting
+from mpcshare.atomic import atomic_write_text
+from mpcshare.scenario import Scenario, builtin_scenarios
+from mpcshare.sweep.buildings import building_doc, group_stats, run_building_trial
+from mpcshare.sweep.study import md_table
+from mpcshare.world.gridroute import GridPlanner, GridRouteParams, route_length, sample_pairs
+from mpcshare.world.mapping import MapParams, build_map
+from mpcshare.world.maps import load_map, save_map
+from mpcshare.world.recordings import read_recording
+
+NAME = "buildings"
+HERE = Path(__file__).resolve().parent
+REALDATA = Path(os.environ.get("MPCSHARE_REALDATA", HERE.parent.parent / "shared" / "realdata"))
+RUNS = HERE.parent / "runs" / NAME
+BUILDINGS = {
+    "intel": "radish_intel-corrected.log.gz",
+    "freiburg-079": "radish_freiburg-079-corrected.log.gz",
+    "aces": "radish_aces-corrected.log.gz",
+}
+N_PAIRS = 20
+SEED = 16
+BASE = "paper-doorway"
+HUMAN = {"tremor_amplitude": 0.08, "lapse_rate": 0.05, "lapse_duration": 1.0}
+ROUTES = GridRouteParams(r_min=0.4, r_pref=0.8, weight=3.0, spacing=0.5, coarsen=2)
+WORKERS = 2
+
+
+def schemes() -> list[str]:
+    """The schemes that exist: the registry's names when there is one, else the paper's."""
+    try:
+        from mpcshare.schemes import scheme_names  # issue 14's registry, when it lands
+    except ImportError:
+        return ["paper"]
+    return list(scheme_names())
+
+
+def building_map(name: str, log: Path) -> Path:
+    """Build (once) the building's 5 cm map from its log into runs/buildings/NAME.yaml."""
+    out = RUNS / f"{name}.yaml"
+    if out.exists() and out.stat().st_mtime >= log.stat().st_mtime:
+        return out
+    RUNS.mkdir(parents=True, exist_ok=True)
+    rec = read_recording(log)
+    save_map(build_map(rec.scans, MapParams(resolution=0.05)).grid(), out)
+    return out
+
+
+def jobs_for(name: str, map_yaml: Path, n: int) -> tuple[list[dict[str, Any]], list]:
+    """The trials of one building: every scheme and the human alone on each seeded pair."""
+    base = tomllib.loads(builtin_scenarios()[BASE].read_text())
+    base.pop("obstacles", None)
+    planner = GridPlanner(load_map(map_yaml), ROUTES)
+    rng = np.random.default_rng([SEED, list(BUILDINGS).index(name)])
+    pairs = sample_pairs(planner, rng, n, r_start=0.7, min_distance=5.0, max_distance=20.0)
+    has_scheme = "scheme" in Scenario.model_fields
+    jobs = []
+    for i, (start, goal, route) in enumerate(pairs):
+        doc = building_doc(base, f"{name}-{i}", str(map_yaml.resolve()), start, goal, route,
+                           human=HUMAN)
+        for scheme in schemes():
+            d = dict(doc, scheme=scheme) if has_scheme else doc
+            jobs.append({"doc": d, "mode": "collaborative", "seed": i, "building": name,
+                         "pair": i, "group": f"{scheme} scheme", "route": route,
+                         "route_m": route_length(start, route)})
+        jobs.append({"doc": doc, "mode": "human", "seed": i, "building": name, "pair": i,
+                     "group": "human alone", "route": route,
+                     "route_m": route_length(start, route)})
+    return jobs, pairs
+
+
+def _ci(s: dict[str, Any], key: str) -> str:
+    lo, hi = s[f"{key}_ci"]
+    return f"{s[key]}/{s['n']} ({100 * lo:.0f}-{100 * hi:.0f} %)"
+
+
+def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any] | None:
+    """Run the study; return its groups, or None when the recordings are absent."""
+    t0 = time.perf_counter()
+    if not REALDATA.is_dir():
+        print(f"study_buildings: skipped: {REALDATA} not found (the Radish logs are read from "
+              "there; a fresh clone has no ../shared/)", file=sys.stderr)
+        return None
+    out = Path(out_dir) / "studies"
+    out.mkdir(parents=True, exist_ok=True)
+    n = 2 if quick else N_PAIRS
+    maps, jobs = {}, []
+    for name, log in BUILDINGS.items():
+        maps[name] = building_map(name, REALDATA / log)
+        jobs += jobs_for(name, maps[name], n)[0]
+    ctx = multiprocessing.get_context("fork")
+    from tqdm import tqdm
+
+    with cf.ProcessPoolExecutor(WORKERS, mp_context=ctx) as pool:
+        results = list(tqdm(pool.map(run_building_trial, jobs), total=len(jobs),
+                            desc=NAME, disable=not sys.stderr.isatty()))
+    groups = list(dict.fromkeys(r["group"] for r in results))
+    rows, stats = [], {}
+    for name in BUILDINGS:
+        grid = load_map(maps[name])
+        per = [(g, [r for r in results if r["building"] == name and r["group"] == g])
+               for g in groups]
+        fig = plotting.plot_building_trials(
+            grid, per, title=f"{name}: {n} seeded start/goal pairs, A* routes; tremor 0.08, "
+                             "lapses 0.05/s")
+        plotting.save_figure(fig, out / f"{NAME}_{name}.png")
+        for g, trials in per:
+            s = group_stats(trials)
+            stats[(name, g)] = s
+            rows.append([name, g, s["n"], _ci(s, "success"), _ci(s, "collision"),
+                         _ci(s, "fall"), _ci(s, "freeze"), _ci(s, "timeout"),
+                         s["mean_intervention_m"], s["alpha_total_variation"], s["mean_alpha"],
+                         s["min_clearance_m"]])
+    for g in groups:
+        trials = [r for r in results if r["group"] == g]
+        s = group_stats(trials)
+        stats[("all", g)] = s
+        rows.append(["**all three**", g, s["n"], _ci(s, "success"), _ci(s, "collision"),
+                     _ci(s, "fall"), _ci(s, "freeze"), _ci(s, "timeout"),
+                     s["mean_intervention_m"], s["alpha_total_variation"], s["mean_alpha"],
+                     s["min_clearance_m"]])
+    elapsed = time.perf_counter() - t0
+    route_m = [j["route_m"] for j in jobs if j["group"] == "human alone"]
+    text = fragment(rows, groups, stats, n, len(results), elapsed, route_m, quick)
+    atomic_write_text(out / f"{NAME}.md", text)
+    return {"stats": stats, "results": results}
+
+
+def fragment(rows, groups, stats, n, total, elapsed, route_m, quick) -> str:
+    """The Markdown section of the study (figures/studies/buildings.md)."""
+    scheme_groups = [g for g in groups if g != "human alone"]
+    lines = [
+        "## Study: the schemes in real floor plans (issue 16, item 4)",
+        "",
+        ("QUICK setting (2 pairs per building): not the committed study. " if quick else "")
+        + "Maps built at 5 cm from the three Radish logs in `../shared/realdata` (Intel lab, "
+        "Freiburg 079, ACES; SLAM-corrected poses) by `mpcshare map`'s log-odds grid; on each, "
+        f"{n} start/goal pairs drawn on free space (seeded, start and goal at least 0.7 m from "
+        "anything occupied or unknown, 5-20 m apart) and the human's route between them found "
+        "by A* on the map's free cells (at least 0.4 m from occupied or unknown cells, "
+        "preferring 0.8 m; `mpcshare.world.gridroute`), thinned to waypoints 0.5 m apart. "
+        f"Routes {min(route_m):.1f}-{max(route_m):.1f} m (mean {np.mean(route_m):.1f} m). "
+        "The human model follows the route with tremor (0.08 RMS, 4-8 Hz) and attention "
+        "lapses (0.05 per s, mean 1 s, the stick frozen); platform and layers are "
+        "paper-doorway's (0.55 x 0.65 m, M = 1, R_a = 1e-3 I); the map's occupied cells are "
+        "the world (walls, furniture and whatever else the log saw), the laser is the "
+        "simulated LMS200 in it. Schemes: "
+        + ", ".join(scheme_groups)
+        + " (every scheme on main when the study ran), beside the human alone (alpha = 0). "
+        "Freeze: 5 s with less than 5 cm of motion away from the goal. Rates with 95 % "
+        "Wilson intervals; seed i (tremor, lapses, laser noise) for pair i in every group.",
+        "",
+        f"{total} trials in {elapsed:.0f} s (`nice -n 10 python experiments/study_buildings.py "
+        "figures`; maps in `runs/buildings/`).",
+        "",
+        md_table(["building", "scheme", "trials", "success", "collision", "fall", "freeze",
+                  "timeout", "mean abs(U - U_h) [m]", "alpha total variation", "mean alpha",
+                  "mean min clearance [m]"], rows),
+        "",
+    ]
+    paper = stats.get(("all", "paper scheme"))
+    human = stats.get(("all", "human alone"))
+    if paper and human:
+        lines += [
+            f"Over the three buildings the paper scheme reached the goal in {_ci(paper, 'success')}"
+            f" of the trials and collided in {_ci(paper, 'collision')}; the human alone "
+            f"reached it in {_ci(human, 'success')} and collided in "
+            f"{_ci(human, 'collision')}.",
+            "",
+        ]
+    for name in BUILDINGS:
+        lines += [f"![{name}](studies/{NAME}_{name}.png)", ""]
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    main(sys.argv[1] if len(sys.argv) > 1 else "figures",
+         quick="--quick" in sys.argv)
