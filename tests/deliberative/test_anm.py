@@ -52,7 +52,9 @@ def test_u_c_has_the_humans_step_length(scenes, method, ux, uy, ut, th, wall):
         assert math.isnan(out.theta_c)
     else:
         assert math.hypot(*out.u_c[:2]) == pytest.approx(math.hypot(ux, uy), abs=1e-15)
-        assert out.u_c[2] == pytest.approx(math.remainder(out.theta_c - th, 2 * math.pi))
+        # The same angle: +pi and -pi both are the heading change of a half turn.
+        assert math.remainder(out.u_c[2] - (out.theta_c - th), 2 * math.pi) == \
+            pytest.approx(0.0, abs=1e-9)
         if math.hypot(ux, uy) > 1e-9:
             assert math.atan2(out.u_c[1], out.u_c[0]) == pytest.approx(out.theta_c)
 
