@@ -10,7 +10,9 @@ scene's own bytes; :func:`scene_sweep` makes the spec of one scene file; and
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import sys
+import threading
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -24,7 +26,6 @@ from mpcshare.atomic import atomic_write_text
 from mpcshare.scenario import scenario_to_toml
 from mpcshare.sweep.executor import (
     SweepReport,
-    default_window,
     process_pool,
     run_sweep,
     trial_fn_name,
@@ -99,40 +100,52 @@ def run_sweeps(sweeps: Sequence[Sweep], store_path: str | Path, workers: int,
                trial_fn: Any = None) -> tuple[list[dict[str, Any]], SweepReport]:
     """Run every sweep into one store; return (every ok row of these sweeps, the totals).
 
-    ``workers > 1``: one local process pool for all the sweeps (they run one after the
-    other, each one's trials in parallel); otherwise serially here. Trials the store holds
-    already are skipped, so a killed study resumes. A progress bar (one tick a sweep) shows
-    on a terminal.
+    ``workers > 1``: one local process pool for all the sweeps, kept busy by ``workers``
+    threads that each run one sweep at a time on it (a sweep of one scene has few trials:
+    run one after the other, they would leave workers idle), each thread with its own
+    connection to the store (SQLite in WAL mode serialises the writes); otherwise serially
+    here. Trials the store holds already are skipped, so a killed study resumes. A progress
+    bar (one tick a sweep) shows on a terminal.
     """
     path = Path(store_path)
     path.parent.mkdir(parents=True, exist_ok=True)
     total = SweepReport(total=0, skipped=0)
     t0 = time.perf_counter()
-    rows: list[dict[str, Any]] = []
-
-    def one(sweep: Sweep, store: Store, pool: Any, window: int | None) -> None:
-        rep = run_sweep(sweep, store, pool, trial_fn=trial_fn, max_in_flight=window,
-                        progress=False)
-        total.total += rep.total
-        total.skipped += rep.skipped
-        total.run += rep.run
-        total.failed += rep.failed
-        total.failures.extend(rep.failures)
-        named = sweep if trial_fn is None else sweep.with_trial(trial_fn_name(trial_fn))
-        rows.extend(r for r in store.rows(named.spec_hash) if r["status"] == "ok")
-
+    lock = threading.Lock()
     bar = tqdm(total=len(sweeps), unit="scene", dynamic_ncols=True,
                disable=not (sys.stdout.isatty() and sys.stderr.isatty()))
-    with Store(path) as store, bar:
+
+    def one(sweep: Sweep, store: Store, pool: Any) -> None:
+        rep = run_sweep(sweep, store, pool, trial_fn=trial_fn, progress=False)
+        with lock:
+            total.total += rep.total
+            total.skipped += rep.skipped
+            total.run += rep.run
+            total.failed += rep.failed
+            total.failures.extend(rep.failures)
+            bar.update(1)
+
+    with Store(path):  # creates the store's tables before any thread opens it
+        pass
+
+    def in_thread(sweep: Sweep, pool: Any) -> None:
+        with Store(path) as store:  # a connection belongs to the thread that opened it
+            one(sweep, store, pool)
+
+    with bar:
         if workers > 1:
-            with process_pool(workers, ["mpcshare.runner"]) as (pool, slots):
-                for sweep in sweeps:
-                    one(sweep, store, pool, default_window(slots))
-                    bar.update(1)
+            with process_pool(workers, ["mpcshare.runner"]) as (pool, _slots), \
+                    cf.ThreadPoolExecutor(workers) as threads:
+                for fut in [threads.submit(in_thread, sw, pool) for sw in sweeps]:
+                    fut.result()
         else:
-            for sweep in sweeps:
-                one(sweep, store, None, None)
-                bar.update(1)
+            with Store(path) as store:
+                for sweep in sweeps:
+                    one(sweep, store, None)
+    rows: list[dict[str, Any]] = []
+    with Store(path) as store:  # opened after the runs: it knows every column they added
+        for sweep in sweeps:
+            named = sweep if trial_fn is None else sweep.with_trial(trial_fn_name(trial_fn))
+            rows.extend(r for r in store.rows(named.spec_hash) if r["status"] == "ok")
     total.wall_time_s = time.perf_counter() - t0
     return rows, total
-
