@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from mpcshare import plotting
-from mpcshare.runner import run_scenario as run
+from mpcshare.runner import simulate as run
 from mpcshare.runner import summary_row
 
 SCENARIO = "paper-obstacles"

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from mpcshare import plotting
-from mpcshare.runner import run_scenario as run
+from mpcshare.runner import simulate as run
 
 SCENARIO = "paper-obstacles"
 

@@ -26,7 +26,8 @@ import numpy as np
 
 from mpcshare import plotting
 from mpcshare.markdown import dict_table
-from mpcshare.runner import describe, run_scenario, run_trial
+from mpcshare.runner import describe, run_trial, simulate
+from mpcshare.runspec import RunSpec
 from mpcshare.sweep.study import wilson_interval
 
 SCENARIO = "paper-limitation"
@@ -110,8 +111,8 @@ class _Jobs:
 
     def add(self, key: Any, scenario: str, mode: str, seed: int,
             overrides: Sequence[str]) -> None:
-        args = (scenario, mode, seed, list(overrides))
-        self.jobs[key] = self.pool.submit(run_trial, *args) if self.pool else run_trial(*args)
+        spec = RunSpec(scenario, mode, seed, tuple(overrides))
+        self.jobs[key] = self.pool.submit(run_trial, spec) if self.pool else run_trial(spec)
 
     def results(self) -> dict[Any, dict[str, Any]]:
         out = {k: (v.result() if isinstance(v, Future) else v) for k, v in self.jobs.items()}
@@ -186,9 +187,9 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
                 jobs.add(("mu", mu, "lim", s), SCENARIO, "collaborative", s, ov)
                 jobs.add(("mu", mu, "obs", s), "paper-obstacles", "collaborative", s, ov)
     # The figure's two runs, with their records, here while the pool works.
-    paper_res, paper_s = run_scenario(SCENARIO, "collaborative", 0, list(PAPER))
-    ours_res, ours_s = run_scenario(SCENARIO, "collaborative", 0, list(FIX))
-    clr_res, _ = run_scenario(SCENARIO, "collaborative", 0, list(FIX + CLEARANCE))
+    paper_res, paper_s = simulate(SCENARIO, "collaborative", 0, list(PAPER))
+    ours_res, ours_s = simulate(SCENARIO, "collaborative", 0, list(FIX))
+    clr_res, _ = simulate(SCENARIO, "collaborative", 0, list(FIX + CLEARANCE))
     r = jobs.results()
     mc = {(k[1], k[2]): v for k, v in r.items() if k[0] == "mc"}
 

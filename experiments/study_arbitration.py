@@ -21,7 +21,7 @@ import sys
 import tempfile
 import time
 from collections import defaultdict
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -31,6 +31,7 @@ import numpy as np
 from mpcshare import plotting
 from mpcshare.atomic import atomic_write_text
 from mpcshare.runner import simulate
+from mpcshare.runspec import RunSpec
 from mpcshare.sweep import Sweep, load_spec
 from mpcshare.sweep.study import (
     md_table,
@@ -50,14 +51,7 @@ WORKERS = 2
 SCENARIO_LOOKAHEAD = 1.0
 
 
-def arbitration_trial(
-    scenario: str,
-    mode: str = "collaborative",
-    seed: int = 0,
-    overrides: Sequence[str] = (),
-    backend: str | None = None,
-    horizon: int | None = None,
-) -> dict[str, Any]:
+def arbitration_trial(spec: RunSpec) -> dict[str, Any]:
     """One trial: ``summary.json`` plus the disagreement between U and U_h.
 
     Returns
@@ -69,7 +63,7 @@ def arbitration_trial(
         correction-phase steps only (None if there is none); ``step_mm``: mean |U_h|
         position part, for scale.
     """
-    _, res, summary = simulate(scenario, mode, seed, overrides, backend, horizon)
+    res, summary = simulate(spec)
     col = res.column
     du = np.hypot(col("u_x") - col("uh_x"), col("u_y") - col("uh_y"))
     dth = np.abs(col("u_theta") - col("uh_theta"))

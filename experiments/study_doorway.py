@@ -34,6 +34,7 @@ import numpy as np
 from mpcshare import plotting
 from mpcshare.atomic import atomic_write_text
 from mpcshare.runner import simulate
+from mpcshare.runspec import RunSpec
 from mpcshare.sweep import Sweep, load_spec
 from mpcshare.sweep.study import (
     md_table,
@@ -53,14 +54,7 @@ DOOR_CENTRE = (1.0, 2.0)  # [m]: paper-doorway's gap centre (the layout in the s
 MODES = ("human", "anm", "collaborative")
 
 
-def door_trial(
-    scenario: str,
-    mode: str = "collaborative",
-    seed: int = 0,
-    overrides: Sequence[str] = (),
-    backend: str | None = None,
-    horizon: int | None = None,
-) -> dict[str, Any]:
+def door_trial(spec: RunSpec) -> dict[str, Any]:
     """One trial: ``summary.json`` plus the time to pass the door.
 
     Returns
@@ -70,13 +64,13 @@ def door_trial(
         centre is on the far side of the door's line (None if it never is), and
         ``crossed_door`` (bool).
     """
-    loop, res, summary = simulate(scenario, mode, seed, overrides, backend, horizon)
-    door = next(o for o in loop.scenario.obstacles if o.id == DOOR)
+    res, summary = simulate(spec)
+    door = next(o for o in res.scenario.obstacles if o.id == DOOR)
     x0, y0, phi = door.pose
-    xs = np.append(res.column("x"), loop.pose[0])
-    ys = np.append(res.column("y"), loop.pose[1])
+    xs = np.append(res.column("x"), res.final_pose[0])
+    ys = np.append(res.column("y"), res.final_pose[1])
     beyond = np.nonzero((xs - x0) * math.cos(phi) + (ys - y0) * math.sin(phi) >= 0.0)[0]
-    t_pass = float(beyond[0] * loop.scenario.sim.T) if beyond.size else None
+    t_pass = float(beyond[0] * res.scenario.sim.T) if beyond.size else None
     return {**summary, "pass_time_s": t_pass, "crossed_door": t_pass is not None}
 
 

@@ -31,7 +31,7 @@ import sys
 import tempfile
 import time
 from collections import defaultdict
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -42,6 +42,7 @@ from mpcshare import plotting
 from mpcshare._angles import wrap_angle
 from mpcshare.atomic import atomic_write_text
 from mpcshare.runner import simulate
+from mpcshare.runspec import RunSpec
 from mpcshare.safety.faults import FAULT_KINDS, TIME_TOL
 from mpcshare.scenario import load_scenario
 from mpcshare.sweep import Sweep, load_spec
@@ -72,14 +73,7 @@ def detection_allowance(kind: str, scenario: Any) -> float:
     return (math.floor(timeout / T + 1e-9) + 1) * T
 
 
-def fault_trial(
-    scenario: str,
-    mode: str = "collaborative",
-    seed: int = 0,
-    overrides: Sequence[str] = (),
-    backend: str | None = None,
-    horizon: int | None = None,
-) -> dict[str, Any]:
+def fault_trial(spec: RunSpec) -> dict[str, Any]:
     """One trial with one injected fault: ``summary.json`` plus the stop it led to.
 
     A trial without a fault (the baseline) has ``fault_kind`` :data:`NO_FAULT` and None for
@@ -98,8 +92,8 @@ def fault_trial(
         command accelerating until the fault is seen; see the module docstring); None
         otherwise.
     """
-    loop, res, summary = simulate(scenario, mode, seed, overrides, backend, horizon)
-    sc = loop.scenario
+    res, summary = simulate(spec)
+    sc = res.scenario
     if not sc.faults:  # the baseline: the same seed without a fault
         return {**summary, "fault_kind": NO_FAULT, "onset_s": None, "fault_reached": False,
                 "v_onset": None, "detect_s": None, "stop_time_s": None, "stop_dist_m": None,
@@ -108,8 +102,8 @@ def fault_trial(
     T, onset = sc.sim.T, float(fault.start)
     n = len(res.records)
     xy = np.vstack([np.column_stack([res.column("x"), res.column("y")]) if n
-                    else np.zeros((0, 2)), loop.pose[:2]])
-    th = np.append(res.column("theta") if n else np.zeros(0), loop.pose[2])
+                    else np.zeros((0, 2)), res.final_pose[:2]])
+    th = np.append(res.column("theta") if n else np.zeros(0), res.final_pose[2])
     step = np.hypot(*np.diff(xy, axis=0).T)  # step k: X(k) -> X(k+1)
     turn = np.abs(wrap_angle(np.diff(th)))
     k0 = int(math.ceil(onset / T - TIME_TOL))  # the first step at which the fault is active

@@ -22,7 +22,7 @@ import sys
 import tempfile
 import time
 from collections import defaultdict
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -33,6 +33,7 @@ from mpcshare import plotting
 from mpcshare._angles import wrap_angle
 from mpcshare.atomic import atomic_write_text
 from mpcshare.runner import simulate
+from mpcshare.runspec import RunSpec
 from mpcshare.sweep import Sweep, load_spec
 from mpcshare.sweep.study import md_table, run_study_sweep, store_timing, timing_text
 
@@ -47,14 +48,7 @@ BACKENDS = ("riccati", "casadi", "osqp", "daqp")
 EDGES_US = np.logspace(0.0, 5.0, 101)
 
 
-def compare_backends(
-    scenario: str,
-    mode: str = "collaborative",
-    seed: int = 0,
-    overrides: Sequence[str] = (),
-    backend: str | None = None,
-    horizon: int | None = None,
-) -> dict[str, Any]:
+def compare_backends(spec: RunSpec) -> dict[str, Any]:
     """One seed run with every backend of :data:`BACKENDS`; each compared with riccati.
 
     ``backend`` is ignored (all four run); ``horizon`` as for ``run_trial`` (the sweeps set
@@ -73,7 +67,7 @@ def compare_backends(
     traces: dict[str, Any] = {}
     summaries: dict[str, dict[str, Any]] = {}
     for b in BACKENDS:
-        _, res, s = simulate(scenario, mode, seed, overrides, b, horizon)
+        res, s = simulate(replace(spec, backend=b))
         traces[b], summaries[b] = res, s
     ref = traces["riccati"]
     cmp: dict[str, Any] = {}

@@ -30,7 +30,7 @@ import sys
 import tempfile
 import time
 from collections import defaultdict
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -42,6 +42,7 @@ from mpcshare import plotting
 from mpcshare.atomic import atomic_write_text
 from mpcshare.loop import RunResult
 from mpcshare.runner import simulate
+from mpcshare.runspec import RunSpec
 from mpcshare.sequencer import Sequencer
 from mpcshare.sweep import Sweep, load_spec
 from mpcshare.sweep.study import md_table, run_study_sweep, store_timing, timing_text
@@ -101,14 +102,7 @@ def first_gain(scenario: Any) -> float:
     return float(seq.step(np.zeros(3), np.zeros(3), np.ones(3)).u_a[0])
 
 
-def tremor_trial(
-    scenario: str,
-    mode: str = "collaborative",
-    seed: int = 0,
-    overrides: Sequence[str] = (),
-    backend: str | None = None,
-    horizon: int | None = None,
-) -> dict[str, Any]:
+def tremor_trial(spec: RunSpec) -> dict[str, Any]:
     """One trial: ``summary.json`` plus the band energies of U_h, U and the blend.
 
     Returns
@@ -122,14 +116,14 @@ def tremor_trial(
         ``pred_seq_corr`` / ``pred_blend_corr`` the means of 1 - g alpha and 1 - alpha over
         them (the per-step gains dU/dU_h if U_c did not depend on U_h); ``g``.
     """
-    loop, res, summary = simulate(scenario, mode, seed, overrides, backend, horizon)
-    fs = 1.0 / loop.scenario.sim.T
+    res, summary = simulate(spec)
+    fs = 1.0 / res.scenario.sim.T
     n = len(res.records)
     alpha = res.column("alpha") if n else np.zeros(0)
     keep = np.zeros(n, dtype=bool)
     keep[EDGE:n - EDGE] = True
     corr = keep & (alpha > 0)
-    g = first_gain(loop.scenario)
+    g = first_gain(res.scenario)
     out: dict[str, Any] = {
         "n_all": int(keep.sum()), "n_corr": int(corr.sum()), "g": g,
         "alpha_corr": float(alpha[corr].mean()) if corr.any() else None,
@@ -250,7 +244,7 @@ def psd_example(seed: int = 0, amplitude: float = 0.08) -> dict[str, Any]:
     """
     out: dict[str, Any] = {}
     for amp in (amplitude, 0.0):
-        _, res, _ = simulate("paper-obstacles", "collaborative", seed,
+        res, _ = simulate("paper-obstacles", "collaborative", seed,
                              [f"human.tremor_amplitude={amp}"])
         fs = 1.0 / res.scenario.sim.T
         for w in (SIGNALS if amp > 0 else ("uh",)):

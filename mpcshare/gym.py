@@ -55,10 +55,14 @@ from mpcshare._angles import wrap_angle
 from mpcshare.drive.record import TIMING_COLUMNS
 from mpcshare.errors import InputError
 from mpcshare.human import HumanInput
-from mpcshare.loop import MODES, StepRecord, make_loop
-from mpcshare.scenario import Scenario, load_scenario
+from mpcshare.loop import StepRecord
+from mpcshare.runspec import RunSpec
+from mpcshare.scenario import Scenario
 
 ENV_ID = "mpcshare/SharedControl-v0"
+
+#: The override every environment applies first (see :class:`SharedControlEnv`).
+NO_SWITCH_ON_CHECK = "safety.switch_on_requires_neutral=false"
 
 
 @dataclass(frozen=True)
@@ -115,8 +119,11 @@ class SharedControlEnv(gymnasium.Env):
     mode : {"collaborative", "human", "anm"}
         Who drives, as for ``mpcshare run``.
     overrides : sequence of str
-        ``KEY=VALUE`` scenario overrides (ignored when ``scenario`` is already loaded).
-        ``safety.switch_on_requires_neutral`` is false unless overridden (see the code).
+        ``KEY=VALUE`` scenario overrides, applied to a loaded scenario as to a named one.
+        One rule for every scenario: ``safety.switch_on_requires_neutral=false`` is applied
+        first (a policy's first action is no stick at switch-on; without this the
+        supervisor would hold most episodes still), so only an override of it restores
+        the switch-on check.
     render_mode : {None, "rgb_array", "human"}
         ``rgb_array``: :meth:`render` returns the drive view as an (H, W, 3) uint8 array;
         ``human``: the view in a pygame window, updated every step.
@@ -138,20 +145,19 @@ class SharedControlEnv(gymnasium.Env):
         backend: str | None = None,
         horizon: int | None = None,
     ) -> None:
-        if mode not in MODES:
-            raise InputError("argument", "mode", f"must be one of {', '.join(MODES)}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise InputError("argument", "render_mode",
                              f"must be None or one of {self.metadata['render_modes']}")
         # A policy is not a physical stick at switch-on: its first action is whatever it
         # is, so the supervisor's switch-on check (refuse a deflected stick until neutral)
-        # would freeze most episodes. Off by default here; every other safety response
-        # stays on. Pass "safety.switch_on_requires_neutral=true" to restore it.
-        ov = ["safety.switch_on_requires_neutral=false", *overrides]
-        sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, ov)
+        # would freeze most episodes. Off here, for a scenario given by name, by file or
+        # loaded, before the caller's overrides; every other safety response stays on.
+        # Pass "safety.switch_on_requires_neutral=true" to restore it.
+        self.run_spec = RunSpec(scenario, mode=mode, seed=0,
+                             overrides=(NO_SWITCH_ON_CHECK, *overrides), backend=backend,
+                             horizon=horizon)
         self.source = ActionSource()
-        self.loop = make_loop(sc, mode=mode, seed=0, backend=backend, horizon=horizon,
-                              human=self.source)
+        self.loop = self.run_spec.make_loop(human=self.source)
         self.scenario = self.loop.scenario
         self.mode = mode
         self.render_mode = render_mode

@@ -19,8 +19,8 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field, fields, replace
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -92,7 +92,36 @@ TRACE_COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(StepRecord))
 
 @dataclass
 class RunResult:
-    """A finished run: its records and how it ended."""
+    """A finished run: its records, how it ended, and where the platform was left.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The scenario that ran (overrides, backend and horizon applied).
+    mode, seed
+        Who drove, and the seed.
+    records : list of StepRecord
+        One per step, step 0 first.
+    termination : str
+        ``goal``, ``collision``, ``fall``, ``timeout`` or ``stopped``.
+    hit : str or None
+        The obstacle hit or the hole fallen into.
+    wall_time_s : float
+        Wall-clock time of the run in [s].
+    fallbacks : int
+        Sequencer steps that fell back to the unconstrained solution.
+    backend, horizon
+        The sequencer's backend and horizon M.
+    final_state : UnicycleState
+        The platform's state after the last step (pose in [m, m, rad], v, omega).
+    fault : str or None
+        The fault that ended a ``stopped`` run, if one did.
+    inputs : list of HumanInput
+        The raw human input of every step (what a recording stores).
+    protective_stops : int or None
+        Steps whose command the protective stop refused (the records' ``protective``
+        column, summed); None when the protective stop is off.
+    """
 
     scenario: Scenario
     mode: str
@@ -104,11 +133,16 @@ class RunResult:
     fallbacks: int
     backend: str
     horizon: int
+    final_state: UnicycleState
     fault: str | None = None
     inputs: list[HumanInput] = field(default_factory=list)
-    #: Steps whose command the protective stop refused (the records' ``protective``
-    #: column, summed); None when the protective stop is off.
     protective_stops: int | None = None
+
+    @property
+    def final_pose(self) -> np.ndarray:
+        """The pose after the last step, (3,) [m, m, rad]."""
+        s = self.final_state
+        return np.array([s.x, s.y, s.theta])
 
     def column(self, name: str) -> np.ndarray:
         """One trace column as an array."""
@@ -312,55 +346,48 @@ class Loop:
             return "timeout", None
         return None
 
-    def iterate(self) -> Iterator[StepRecord]:
-        """Yield records until the run ends; :attr:`termination` tells how."""
-        self.termination: str = "timeout"
-        self.hit: str | None = None
+    def run(
+        self,
+        stop: Callable[[int], bool] | None = None,
+        on_step: Callable[[StepRecord], Any] | None = None,
+    ) -> RunResult:
+        """Step until the run ends, or ``stop(steps_done)`` says so; return the result.
+
+        The one stepping rule of every entry point (a run, a sweep trial, a driven session
+        and its replay, so all of them stop at the same step): before each step the loop's
+        own :meth:`outcome` (goal, collision, fall, a safe stop, timeout) is checked first,
+        then ``stop``, whose True ends the run as ``stopped``. ``on_step(record)`` is
+        called after each step.
+        """
+        t0 = time.perf_counter()
+        records: list[StepRecord] = []
         while True:
             end = self.outcome()
             if end is not None:
-                self.termination, self.hit = end
-                return
-            yield self.step()
-
-    def run(self, on_step: Callable[[StepRecord], Any] | None = None) -> RunResult:
-        """Run to the end and return every record."""
-        t0 = time.perf_counter()
-        records: list[StepRecord] = []
-        for rec in self.iterate():
+                termination, hit = end
+                break
+            if stop is not None and stop(len(records)):
+                termination, hit = "stopped", None
+                break
+            rec = self.step()
             records.append(rec)
             if on_step is not None:
                 on_step(rec)
-        wall = time.perf_counter() - t0
+        return self._result(records, termination, hit, time.perf_counter() - t0)
+
+    def _result(
+        self, records: list[StepRecord], termination: str, hit: str | None, wall: float
+    ) -> RunResult:
+        """The :class:`RunResult` of ``records`` (the only place one is built)."""
+        sc = self.scenario
         return RunResult(
-            scenario=self.scenario, mode=self.mode, seed=self.seed, records=records,
-            termination=self.termination, hit=self.hit, wall_time_s=wall,
+            scenario=sc, mode=self.mode, seed=self.seed, records=list(records),
+            termination=termination, hit=hit, wall_time_s=float(wall),
             fallbacks=int(self.sequencer.fallbacks if self.predictive is None
                           else self.predictive.sequencer.fallbacks),
-            backend=self.scenario.sequencer.backend, horizon=self.scenario.sequencer.horizon,
-            fault=self.fault, inputs=list(self.inputs),
+            backend=sc.sequencer.backend, horizon=sc.sequencer.horizon,
+            final_state=self.state, fault=self.fault,
+            inputs=list(self.inputs[: len(records)]),
             protective_stops=(None if self.protective is None
                               else sum(r.protective for r in records)),
         )
-
-
-def make_loop(
-    scenario: Scenario,
-    mode: str = "collaborative",
-    seed: int = 0,
-    backend: str | None = None,
-    horizon: int | None = None,
-    human: HumanSource | None = None,
-    predictive: bool = False,
-) -> Loop:
-    """A :class:`Loop` with the sequencer's backend and horizon overridden if given."""
-    seq = scenario.sequencer
-    if backend is not None:
-        seq = replace(seq, backend=backend)
-    if horizon is not None:
-        seq = replace(seq, horizon=int(horizon))
-    if seq is not scenario.sequencer:
-        src = scenario.source
-        scenario = scenario.model_copy(update={"sequencer": seq})
-        scenario._source = src
-    return Loop(scenario, mode=mode, seed=seed, human=human, predictive=predictive)

@@ -20,9 +20,9 @@ import numpy as np
 
 from mpcshare.atomic import atomic_write_files
 from mpcshare.errors import InputError
-from mpcshare.loop import MODES, TRACE_COLUMNS, Loop, RunResult, make_loop
-from mpcshare.scenario import load_scenario
-from mpcshare.sequencer import BackendNotFound
+from mpcshare.loop import TRACE_COLUMNS, RunResult
+from mpcshare.runspec import RunSpec
+from mpcshare.scenario import Scenario
 
 #: The keys of summary.json, in order (a contract: other tools read them).
 SUMMARY_KEYS = (
@@ -66,7 +66,7 @@ def mean_intervention(u_xy: Any, uh_xy: Any) -> float:
     return float(np.hypot(d[:, 0], d[:, 1]).mean()) if len(d) else 0.0
 
 
-def summarize(res: RunResult, final_pose: Sequence[float]) -> dict[str, Any]:
+def summarize(res: RunResult) -> dict[str, Any]:
     """The summary of a run (``summary.json``).
 
     ``min_clearance_m`` is the least distance from the footprint to a positive obstacle over
@@ -78,7 +78,8 @@ def summarize(res: RunResult, final_pose: Sequence[float]) -> dict[str, Any]:
     recs = res.records
     n = len(recs)
     alpha = np.array([r.alpha for r in recs]) if n else np.zeros(0)
-    xy = np.array([[r.x, r.y] for r in recs] + [list(final_pose[:2])])
+    final_pose = res.final_pose.tolist()
+    xy = np.array([[r.x, r.y] for r in recs] + [final_pose[:2]])
     path = float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if len(xy) > 1 else 0.0
     clear = [r.clearance for r in recs]
     if res.termination == "collision":
@@ -125,37 +126,27 @@ def summarize(res: RunResult, final_pose: Sequence[float]) -> dict[str, Any]:
 
 
 def simulate(
-    scenario: str,
+    spec: RunSpec | str | Path | Scenario,
     mode: str = "collaborative",
     seed: int = 0,
     overrides: Sequence[str] = (),
     backend: str | None = None,
     horizon: int | None = None,
-) -> tuple[Loop, RunResult, dict[str, Any]]:
-    """Load, run and summarise one scenario; bad input raises :class:`InputError`."""
-    if mode not in MODES:
-        raise InputError("argument", "--mode", f"must be one of {', '.join(MODES)}")
-    sc = load_scenario(scenario, list(overrides))
-    try:
-        loop = make_loop(sc, mode=mode, seed=seed, backend=backend, horizon=horizon)
-    except BackendNotFound as e:  # names the pip requirement
-        raise InputError("argument", "--sequencer", str(e)) from None
-    except (ImportError, KeyError, ValueError) as e:
-        raise InputError(sc.source, "(scenario)", str(e)) from None
-    res = loop.run()
-    return loop, res, summarize(res, loop.pose.tolist())
+) -> tuple[RunResult, dict[str, Any]]:
+    """Run one :class:`~mpcshare.runspec.RunSpec` to its end; return the result and summary.
+
+    ``spec`` is a RunSpec, or the scenario of one built from the other arguments. Bad
+    input raises :class:`~mpcshare.errors.InputError` (:meth:`RunSpec.make_loop`).
+    """
+    if not isinstance(spec, RunSpec):
+        spec = RunSpec(spec, mode, seed, tuple(overrides), backend, horizon)
+    res = spec.make_loop().run()
+    return res, summarize(res)
 
 
-def run_trial(
-    scenario: str,
-    mode: str = "collaborative",
-    seed: int = 0,
-    overrides: Sequence[str] = (),
-    backend: str | None = None,
-    horizon: int | None = None,
-) -> dict[str, Any]:
+def run_trial(spec: RunSpec) -> dict[str, Any]:
     """Run one trial and return its summary (exactly ``summary.json``): the sweep's unit."""
-    return simulate(scenario, mode, seed, overrides, backend, horizon)[2]
+    return simulate(spec)[1]
 
 
 def trace_csv(res: RunResult) -> str:
@@ -194,14 +185,6 @@ def write_outputs(out_dir: str | Path, res: RunResult, summary: dict[str, Any]) 
         raise InputError(str(out_dir), "--out", f"cannot create folder: {e.strerror}") from None
     atomic_write_files([(out / "trace.csv", trace_csv(res)),
                         (out / "summary.json", json.dumps(summary, indent=2) + "\n")])
-
-
-def run_scenario(
-    scenario: str, mode: str = "collaborative", seed: int = 0, overrides: Sequence[str] = ()
-) -> tuple[RunResult, dict[str, Any]]:
-    """Run one scenario; return its records and its summary (for experiment scripts)."""
-    _, res, summary = simulate(scenario, mode, seed, overrides)
-    return res, summary
 
 
 def summary_row(s: dict[str, Any]) -> dict[str, Any]:

@@ -9,16 +9,14 @@ from mpcshare.bench import measure, row
 
 def run(quick: bool) -> list[dict[str, Any]]:
     """One collaborative step of paper-obstacles and the whole scenario's speed."""
-    from mpcshare.loop import make_loop
     from mpcshare.runner import simulate
-    from mpcshare.scenario import load_scenario
+    from mpcshare.runspec import RunSpec
 
     rows = []
     n = 200 if quick else 1500
     for label, overrides in (("", []),
                              (", protective stop on", ["safety.protective_stop=true"])):
-        loop = make_loop(load_scenario("paper-obstacles", overrides), mode="collaborative",
-                         seed=0)
+        loop = RunSpec("paper-obstacles", overrides=tuple(overrides)).make_loop()
 
         def one_step(loop=loop) -> None:
             if loop.outcome() is not None:
@@ -33,7 +31,7 @@ def run(quick: bool) -> list[dict[str, Any]]:
         reps = 2 if quick else 5
         ratios = []
         for _ in range(reps):
-            _, _, s = simulate(name, "collaborative", 0)
+            _, s = simulate(name, "collaborative", 0)
             ratios.append(s["sim_time_s"] / s["wall_time_s"])
         ratios.sort()
         med_ratio = ratios[len(ratios) // 2]

@@ -33,11 +33,11 @@ HORIZONS = (15, 25, 40)
 
 def recorded_inputs(n_max: int = 400) -> tuple[Any, list[dict[str, Any]]]:
     """(scenario, the predictive sequencer's inputs at each step of a paper-obstacles run)."""
-    from mpcshare.loop import make_loop
+    from mpcshare.loop import Loop
     from mpcshare.scenario import load_scenario
 
     sc = load_scenario("paper-obstacles")
-    loop = make_loop(sc, "collaborative", 0, predictive=True)
+    loop = Loop(sc, "collaborative", 0, predictive=True)
     seq = loop.predictive.sequencer
     calls: list[dict[str, Any]] = []
     orig = seq.step
@@ -117,11 +117,11 @@ def run(quick: bool) -> list[dict[str, Any]]:
                     float(np.median(ts)), float(np.percentile(ts, 99)), backend="naive",
                     M=N0, constrained=True))
     # a whole run against real time
-    from mpcshare.loop import make_loop
+    from mpcshare.loop import Loop
 
     ratios = []
     for _ in range(1 if quick else 3):
-        loop = make_loop(sc, "collaborative", 0, predictive=True)
+        loop = Loop(sc, "collaborative", 0, predictive=True)
         res = loop.run()
         ratios.append(res.records[-1].t / res.wall_time_s)
     ratios.sort()

@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from mpcshare.modes import MODES
+
+if TYPE_CHECKING:
+    from mpcshare.runspec import RunSpec
 
 
 def add_run_args(p: argparse.ArgumentParser) -> None:
@@ -34,3 +37,12 @@ def write_run_outputs(out: str | Path, res: Any, summary: dict[str, Any]) -> Non
         write_outputs(out, res, summary)
     except OutputError as e:
         raise InputError(str(e.filename), "--out", e.strerror or "cannot write") from None
+
+
+def run_spec(args: argparse.Namespace) -> RunSpec:
+    """The :class:`~mpcshare.runspec.RunSpec` the arguments of :func:`add_run_args` describe."""
+    from mpcshare.runspec import RunSpec
+
+    return RunSpec(args.scenario, mode=args.mode, seed=args.seed,
+                   overrides=tuple(args.overrides or ()), backend=args.backend,
+                   horizon=args.horizon)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from mpcshare.cli._common import add_run_args
+from mpcshare.cli._common import add_run_args, run_spec
 from mpcshare.errors import InputError
 
 
@@ -44,23 +44,17 @@ def handle(args: argparse.Namespace) -> int:
     from mpcshare.drive import drive_session
     from mpcshare.drive.record import check_writable
     from mpcshare.runner import describe
-    from mpcshare.scenario import load_scenario
 
-    overrides = list(getattr(args, "overrides", []) or [])
-    mode = getattr(args, "mode", None) or "collaborative"
-    seed = int(getattr(args, "seed", 0) or 0)
+    spec = run_spec(args)
     steps = getattr(args, "steps", None)
     if steps is not None and steps < 0:
         raise InputError("argument", "--steps", "must be >= 0")
     if args.record is not None:
         check_writable(args.record)
-    sc = load_scenario(args.scenario, overrides)  # bad scenario: an error before any device
+    sc = spec.load()  # bad scenario or arguments: an error before any device is opened
     source = _pick_source(args, deadzone=sc.human.deadzone)
-    out = drive_session(
-        args.scenario, source, overrides=overrides, mode=mode, seed=seed,
-        backend=getattr(args, "backend", None), horizon=getattr(args, "horizon", None),
-        steps=steps, record=args.record, window=True, realtime=True, hold=steps is None,
-    )
+    out = drive_session(spec, source, steps=steps, record=args.record, window=True,
+                        realtime=True, hold=steps is None)
     s = out.summary
     rt = out.realtime()
     pace = (f"; real time: mean period {1e3 * rt['mean_period_s']:.1f} ms for T = "

@@ -22,7 +22,7 @@ def handle(args: argparse.Namespace) -> int:
     from mpcshare.runner import describe, trace_csv
 
     session = read_session(args.file)
-    loop, res, summary = replay_session(session, str(args.file))
+    res, summary = replay_session(session, str(args.file))
     write_run_outputs(args.out, res, summary)
 
     diff = compare_traces(session.trace_csv, trace_csv(res))

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from mpcshare.cli._common import add_run_args, write_run_outputs
+from mpcshare.cli._common import add_run_args, run_spec, write_run_outputs
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
@@ -20,14 +20,9 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 def handle(args: argparse.Namespace) -> int:
     """One run, its trace and summary; a collision is an outcome (exit 0)."""
-    from mpcshare.errors import InputError
     from mpcshare.runner import describe, simulate
 
-    if args.horizon is not None and args.horizon < 1:
-        raise InputError("argument", "--horizon", "must be >= 1")
-    loop, res, summary = simulate(
-        args.scenario, args.mode, args.seed, args.overrides, args.backend, args.horizon
-    )
+    res, summary = simulate(run_spec(args))
     write_run_outputs(args.out, res, summary)
     if getattr(args, "animate", False):
         from mpcshare import plotting

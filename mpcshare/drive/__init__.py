@@ -21,10 +21,12 @@ scripted one needs no keyboard), with or without a window and real-time pacing.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -32,19 +34,17 @@ from typing import Any
 import numpy as np
 
 from mpcshare.errors import InputError
-from mpcshare.loop import MODES, Loop, RunResult, StepRecord, make_loop
+from mpcshare.loop import Loop, RunResult, StepRecord
 from mpcshare.runner import summarize
-from mpcshare.scenario import load_scenario
+from mpcshare.runspec import RunSpec
 
 from .record import (
     ReplaySource,
     Session,
     check_writable,
     compare_traces,
-    make_result,
     read_session,
     replay_session,
-    run_until,
     session_header,
     write_session,
 )
@@ -129,15 +129,102 @@ class DriveResult:
         }
 
 
+class _Display:
+    """The window (or an off-screen view for a screenshot), its events and its pacing."""
+
+    def __init__(self, loop: Loop, source: Any, label: str, *, window: bool,
+                 screenshot: bool, realtime: bool, size: tuple[int, int]) -> None:
+        self.loop, self.source, self.label = loop, source, label
+        self.view: Any = None
+        self.screen: Any = None
+        self.pg: Any = None
+        if window or screenshot:
+            from .joystick import import_pygame
+            from .view import DriveView
+
+            self.pg = import_pygame()
+            if window:
+                self.screen = open_window(size, f"mpcshare drive: {loop.scenario.name}")
+            self.view = DriveView(loop.scenario, loop.world, size=size)
+        self.clock = self.pg.time.Clock() if (self.pg is not None and realtime) else None
+        self.trail: list[tuple[float, float]] = [(float(loop.pose[0]), float(loop.pose[1]))]
+        self.last: StepRecord | None = None
+        self.stamps: list[float] = []
+
+    def lines(self) -> list[str]:
+        """The text beside the view: mode, seed, source, the measured period."""
+        loop = self.loop
+        out = [f"mode: {loop.mode}   seed: {loop.seed}", f"source: {self.label}"]
+        if len(self.stamps) > 1:
+            p = np.diff(self.stamps[-50:])
+            out.append(f"period {1e3 * p.mean():.0f} ms (T = {1e3 * loop.T:.0f} ms)")
+        out.append("Esc: quit")
+        return out
+
+    def show(self, outcome: str | None = None, hit: str | None = None) -> None:
+        """Draw the current pose (and the run's end, if given)."""
+        if self.view is None:
+            return
+        from .view import Frame
+
+        loop = self.loop
+        pose = loop.pose
+        hits = loop.laser.scan(pose, None, loop.t).hit_points()
+        self.view.draw(Frame(pose=pose, record=self.last, hits=hits,
+                             trail=np.asarray(self.trail), outcome=outcome, hit=hit, t=loop.t,
+                             lines=self.lines()))
+        if self.screen is not None:
+            self.screen.blit(self.view.surface, (0, 0))
+            self.pg.display.flip()
+
+    def quit_asked(self) -> bool:
+        """Handle window events; True when the driver asks to quit (Esc, window closed)."""
+        if self.screen is None:
+            return False
+        pg, asked = self.pg, False
+        for ev in pg.event.get():
+            if ev.type == pg.QUIT or (ev.type == pg.KEYDOWN and ev.key == pg.K_ESCAPE):
+                asked = True
+            elif (ev.type == getattr(pg, "JOYDEVICEREMOVED", -1)
+                  and hasattr(self.source, "connected")):
+                self.source.connected = False
+        return asked
+
+    def tick(self) -> None:
+        """Wait for the next period T (real-time pacing) and stamp the time."""
+        if self.clock is not None:
+            self.clock.tick(1.0 / self.loop.T)
+        self.stamps.append(time.perf_counter())
+
+    def on_step(self, rec: StepRecord) -> None:
+        """After each step: remember it, draw it, keep the pace."""
+        self.last = rec
+        self.trail.append((float(self.loop.pose[0]), float(self.loop.pose[1])))
+        self.show()
+        self.tick()
+
+
+@contextlib.contextmanager
+def _ctrl_c_stops(flag: list[bool]) -> Iterator[None]:
+    """Ctrl-C at the terminal ends the session like Esc: it sets ``flag[0]``."""
+    def handler(signum: int, frame: Any) -> None:
+        flag[0] = True
+
+    try:
+        old = signal.signal(signal.SIGINT, handler)
+    except ValueError:  # not the main thread: Ctrl-C stays an exception
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
 def drive_session(
-    scenario: str | Path,
+    spec: RunSpec | str | Path,
     source: Any,
     *,
-    overrides: Sequence[str] = (),
-    mode: str = "collaborative",
-    seed: int = 0,
-    backend: str | None = None,
-    horizon: int | None = None,
     steps: int | None = None,
     record: str | Path | None = None,
     screenshot: str | Path | None = None,
@@ -151,15 +238,12 @@ def drive_session(
 
     Parameters
     ----------
-    scenario : str or Path
-        A built-in scenario name or a TOML file.
+    spec : RunSpec, or a scenario (a built-in name or a TOML file)
+        What to run: scenario, overrides, mode, seed, backend, horizon, as for
+        ``mpcshare run``.
     source : HumanSource
         The human: a :class:`~mpcshare.drive.joystick.JoystickSource`,
         :class:`~mpcshare.drive.joystick.KeyboardSource`, or any scripted source.
-    overrides : sequence of str
-        ``KEY=VALUE`` scenario overrides.
-    mode, seed, backend, horizon
-        As for ``mpcshare run``.
     steps : int, optional
         Stop (termination ``stopped``) after this many steps if the run has not ended.
     record : path, optional
@@ -181,112 +265,43 @@ def drive_session(
     -------
     DriveResult
     """
-    if mode not in MODES:
-        raise InputError("argument", "--mode", f"must be one of {', '.join(MODES)}")
+    if not isinstance(spec, RunSpec):
+        spec = RunSpec(spec)
     if steps is not None and steps < 0:
         raise InputError("argument", "--steps", "must be >= 0")
     if record is not None:
         check_writable(record)
-    sc = load_scenario(scenario, list(overrides))
-    try:
-        loop = make_loop(sc, mode=mode, seed=seed, backend=backend, horizon=horizon,
-                         human=source)
-    except (ImportError, KeyError, ValueError) as e:
-        raise InputError(sc.source, "(scenario)", str(e)) from None
+    loop = spec.make_loop(human=source)
     label = source_label or getattr(source, "label", None) or (
         "human model" if source is None else type(source).__name__)
-    header = session_header(loop, str(scenario), overrides, label)
-
-    view: Any = None
-    screen: Any = None
-    pg: Any = None
-    if window or screenshot is not None:
-        from .joystick import import_pygame
-        from .view import DriveView, Frame
-
-        pg = import_pygame()
-        if window:
-            screen = open_window(size, f"mpcshare drive: {loop.scenario.name}")
-        view = DriveView(loop.scenario, loop.world, size=size)
-
-    T = loop.scenario.sim.T
-    trail: list[tuple[float, float]] = [(float(loop.pose[0]), float(loop.pose[1]))]
-    quit_flag = False
-    last: list[StepRecord] = []
-    stamps: list[float] = []
-    clock = pg.time.Clock() if (pg is not None and realtime) else None
-
-    def lines() -> list[str]:
-        out = [f"mode: {mode}   seed: {seed}", f"source: {label}"]
-        if len(stamps) > 1:
-            p = np.diff(stamps[-50:])
-            out.append(f"period {1e3 * p.mean():.0f} ms (T = {1e3 * T:.0f} ms)")
-        out.append("Esc: quit")
-        return out
-
-    def show(outcome: str | None = None, hit: str | None = None) -> None:
-        if view is None:
-            return
-        pose = loop.pose
-        hits = loop.laser.scan(pose, None, loop.t).hit_points()
-        view.draw(Frame(pose=pose, record=last[-1] if last else None, hits=hits,
-                        trail=np.asarray(trail), outcome=outcome, hit=hit, t=loop.t,
-                        lines=lines()))
-        if screen is not None:
-            screen.blit(view.surface, (0, 0))
-            pg.display.flip()
-
-    def events() -> bool:
-        """Handle window events; True when the driver asks to quit."""
-        if screen is None:
-            return False
-        asked = False
-        for ev in pg.event.get():
-            if ev.type == pg.QUIT or (ev.type == pg.KEYDOWN and ev.key == pg.K_ESCAPE):
-                asked = True
-            elif ev.type == getattr(pg, "JOYDEVICEREMOVED", -1) and hasattr(source, "connected"):
-                source.connected = False
-        return asked
+    header = session_header(loop, spec.source, spec.overrides, label)
+    display = _Display(loop, source, label, window=window, screenshot=screenshot is not None,
+                       realtime=realtime, size=size)
+    quit_flag = [False]
 
     def stop(done: int) -> bool:
-        nonlocal quit_flag
         if steps is not None and done >= steps:
             return True
-        if events():
-            quit_flag = True
-        return quit_flag
+        if display.quit_asked():
+            quit_flag[0] = True
+        return quit_flag[0]
 
-    def on_step(rec: StepRecord) -> None:
-        last.append(rec)
-        trail.append((float(loop.pose[0]), float(loop.pose[1])))
-        stamps.append(time.perf_counter())
-        show()
-        if clock is not None:
-            clock.tick(1.0 / T)
-
-    show()
-    if clock is not None:
-        clock.tick(1.0 / T)
-    stamps.append(time.perf_counter())
-    t0 = time.perf_counter()
-    try:
-        records, term, hit = run_until(loop, stop, on_step)
-    except KeyboardInterrupt:  # Ctrl-C at the terminal ends the session like Esc
-        records, term, hit = last, "stopped", None
-    wall = time.perf_counter() - t0
-    res = make_result(loop, records, term, hit, wall)
-    summary = summarize(res, loop.pose.tolist())
-    show(term, hit)
-    if screenshot is not None and view is not None:
-        view.save(screenshot)
+    display.show()
+    display.tick()
+    with _ctrl_c_stops(quit_flag):
+        res = loop.run(stop, display.on_step)
+    summary = summarize(res)
+    display.show(res.termination, res.hit)
+    if screenshot is not None and display.view is not None:
+        display.view.save(screenshot)
     out = DriveResult(result=res, summary=summary, header=header, loop=loop,
-                      periods=np.diff(np.asarray(stamps)))
+                      periods=np.diff(np.asarray(display.stamps)))
     if record is not None:
         write_session(record, header, res, summary, {"realtime": out.realtime()})
-    if hold and screen is not None and term != "stopped":
-        _hold(pg)
-    if screen is not None:
-        pg.display.quit()
+    if hold and display.screen is not None and res.termination != "stopped":
+        _hold(display.pg)
+    if display.screen is not None:
+        display.pg.display.quit()
     return out
 
 

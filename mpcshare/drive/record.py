@@ -47,7 +47,7 @@ import io
 import json
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -57,8 +57,9 @@ import numpy as np
 from mpcshare.atomic import atomic_write_text
 from mpcshare.errors import InputError
 from mpcshare.human import HumanInput
-from mpcshare.loop import Loop, RunResult, StepRecord, make_loop
+from mpcshare.loop import Loop, RunResult
 from mpcshare.runner import summarize, trace_csv
+from mpcshare.runspec import RunSpec
 from mpcshare.scenario import Scenario, scenario_from_dict
 
 SESSION_FORMAT = "mpcshare-session"
@@ -102,50 +103,6 @@ class ReplaySource:
         inp = self.inputs[self._i]
         self._i += 1
         return inp
-
-
-def run_until(
-    loop: Loop,
-    stop: Callable[[int], bool],
-    on_step: Callable[[StepRecord], Any] | None = None,
-) -> tuple[list[StepRecord], str, str | None]:
-    """Step ``loop`` until its run ends or ``stop(steps_done)`` says so.
-
-    The one stepping rule of a driven session and of its replay (so both stop at the same
-    step): before each step, the loop's own outcome (goal, collision, fall, timeout, ...)
-    is checked first, then ``stop``; a stop gives the termination ``"stopped"``.
-
-    Returns
-    -------
-    records, termination, hit
-        The step records, how the run ended, and the obstacle hit (or None).
-    """
-    records: list[StepRecord] = []
-    while True:
-        end = loop.outcome()
-        if end is not None:
-            return records, end[0], end[1]
-        if stop(len(records)):
-            return records, "stopped", None
-        rec = loop.step()
-        records.append(rec)
-        if on_step is not None:
-            on_step(rec)
-
-
-def make_result(
-    loop: Loop, records: list[StepRecord], termination: str, hit: str | None, wall: float
-) -> RunResult:
-    """The :class:`~mpcshare.loop.RunResult` of a loop stepped by :func:`run_until`."""
-    sc = loop.scenario
-    return RunResult(
-        scenario=sc, mode=loop.mode, seed=loop.seed, records=list(records),
-        termination=termination, hit=hit, wall_time_s=float(wall),
-        fallbacks=int(getattr(loop.sequencer, "fallbacks", 0)),
-        backend=sc.sequencer.backend, horizon=sc.sequencer.horizon,
-        # An interrupted step may have read its input without finishing: one input per record.
-        inputs=list(loop.inputs[: len(records)]),
-    )
 
 
 def input_to_dict(k: int, inp: HumanInput) -> dict[str, Any]:
@@ -379,25 +336,20 @@ def session_scenario(session: Session, file: str = "(session)") -> Scenario:
 
 def replay_session(
     session: Session, file: str = "(session)"
-) -> tuple[Loop, RunResult, dict[str, Any]]:
-    """Re-run the loop on a session's recorded inputs; return the loop, result and summary.
+) -> tuple[RunResult, dict[str, Any]]:
+    """Re-run the loop on a session's recorded inputs; return the result and its summary.
 
     The loop is rebuilt from the header (scenario, mode, seed; the sequencer's backend and
-    horizon are inside ``scenario_doc``) and stepped with :func:`run_until` for as many
-    steps as were recorded, stopping earlier only if the run ends by itself sooner.
+    horizon are inside ``scenario_doc``) by a :class:`~mpcshare.runspec.RunSpec` and run
+    (:meth:`~mpcshare.loop.Loop.run`) for as many steps as were recorded, stopping earlier
+    only if the run ends by itself sooner: the summary is the one ``mpcshare run`` writes.
     """
     sc = session_scenario(session, file)
     src = ReplaySource(session.inputs)
-    try:
-        loop = make_loop(sc, mode=session.mode, seed=session.seed, human=src)
-    except (ImportError, KeyError, ValueError) as e:
-        raise InputError(file, "(scenario)", str(e)) from None
+    loop = RunSpec(sc, mode=session.mode, seed=session.seed).make_loop(human=src)
     n = session.steps
-    t0 = time.perf_counter()
-    records, term, hit = run_until(loop, lambda done: done >= n)
-    wall = time.perf_counter() - t0
-    res = make_result(loop, records, term, hit, wall)
-    return loop, res, summarize(res, loop.pose.tolist())
+    res = loop.run(stop=lambda done: done >= n)
+    return res, summarize(res)
 
 
 def compare_traces(

@@ -26,10 +26,12 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from mpcshare.errors import InputError
+from mpcshare.runspec import RunSpec
 from mpcshare.sweep.spec import Sweep, Trial
 from mpcshare.sweep.store import Store, provenance, utc_now
 
-TrialFn = Callable[..., dict[str, Any]]
+#: A trial function: one run's summary from its :class:`~mpcshare.runspec.RunSpec`.
+TrialFn = Callable[[RunSpec], dict[str, Any]]
 
 
 @dataclass(frozen=True)
@@ -128,22 +130,22 @@ def trial_fn_name(fn: TrialFn) -> str:
     return f"{fn.__module__}:{fn.__qualname__}"
 
 
-def execute_trial(fn: TrialFn, key: str, kwargs: dict[str, Any]) -> TrialResult:
+def execute_trial(fn: TrialFn, key: str, spec: RunSpec) -> TrialResult:
     """Run one trial in a worker; an exception becomes a failed result, not a crash.
 
     Parameters
     ----------
     fn : callable
-        The trial function, called as ``fn(**kwargs)``; it returns the summary dict.
+        The trial function, called as ``fn(spec)``; it returns the summary dict.
     key : str
         The trial's key, sent back with the result.
-    kwargs : dict
-        ``scenario``, ``mode``, ``seed``, ``overrides``, ``backend``, ``horizon``.
+    spec : RunSpec
+        The trial's run (:meth:`~mpcshare.sweep.spec.Trial.run_spec`).
     """
     worker = f"{socket.gethostname()}:{os.getpid()}"
     started = utc_now()
     try:
-        summary = fn(**kwargs)
+        summary = fn(spec)
         if not isinstance(summary, dict):
             raise TypeError(f"the trial function returned {type(summary).__name__}, not a dict")
     except Exception as e:  # a bug in a trial: recorded, the sweep goes on
@@ -390,7 +392,7 @@ def run_sweep(
     try:
         if executor is None:
             for t in todo:
-                commit(execute_trial(fn, t.key, t.kwargs()))
+                commit(execute_trial(fn, t.key, t.run_spec()))
         else:
             _run_on(executor, fn, todo, commit, max_in_flight or len(todo) or 1)
     except _Broken as e:
@@ -430,7 +432,7 @@ def _run_on(
             if t is None:
                 return
             try:
-                fut = executor.submit(execute_trial, fn, t.key, t.kwargs())
+                fut = executor.submit(execute_trial, fn, t.key, t.run_spec())
             except cf.BrokenExecutor as e:
                 raise _Broken(e, [*pending.values(), t]) from e
             pending[fut] = t

@@ -57,6 +57,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from mpcshare.errors import InputError
 from mpcshare.modes import Mode
+from mpcshare.runspec import RunSpec
 from mpcshare.scenario import (
     builtin_scenarios,
     load_scenario,
@@ -148,16 +149,11 @@ class Trial:
         """The ``--set``-style ``KEY=VALUE`` strings, in sorted key order."""
         return [f"{k}={toml_value(v)}" for k, v in sorted(self.params.items())]
 
-    def kwargs(self) -> dict[str, Any]:
-        """Keyword arguments of ``run_trial`` for this trial."""
-        return {
-            "scenario": self.scenario,
-            "mode": self.mode,
-            "seed": self.seed,
-            "overrides": self.overrides,
-            "backend": self.backend,
-            "horizon": self.horizon,
-        }
+    def run_spec(self) -> RunSpec:
+        """The :class:`~mpcshare.runspec.RunSpec` the trial function is given."""
+        return RunSpec(self.scenario, mode=self.mode, seed=self.seed,
+                       overrides=tuple(self.overrides), backend=self.backend,
+                       horizon=self.horizon)
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from mpcshare.drive import ReplaySource  # noqa: E402
 from mpcshare.gym import ENV_ID, SharedControlEnv  # noqa: E402
-from mpcshare.loop import make_loop  # noqa: E402
+from mpcshare.runspec import RunSpec  # noqa: E402
 
 
 def _same(a, b):
@@ -82,7 +82,7 @@ def test_the_env_runs_the_same_loop_as_run():
     for k in range(20):
         env.step(np.array([1.0, 0.3 * np.cos(0.2 * k)], dtype=np.float32))
         recs.append(env._info()["record"])
-    loop = make_loop(env.scenario, seed=3, human=ReplaySource(env.loop.inputs))
+    loop = RunSpec(env.scenario, seed=3).make_loop(human=ReplaySource(env.loop.inputs))
     for r in recs:
         rec = loop.step()
         assert rec.x == r["x"] and rec.y == r["y"] and rec.alpha == r["alpha"]

@@ -23,8 +23,9 @@ from mpcshare.drive import (  # noqa: E402
     read_session,
 )
 from mpcshare.drive.record import session_header, session_scenario  # noqa: E402
-from mpcshare.loop import TRACE_COLUMNS, make_loop  # noqa: E402
+from mpcshare.loop import TRACE_COLUMNS  # noqa: E402
 from mpcshare.runner import SUMMARY_KEYS, trace_csv  # noqa: E402
+from mpcshare.runspec import RunSpec  # noqa: E402
 from mpcshare.scenario import builtin_scenarios, load_scenario  # noqa: E402
 
 N = 40
@@ -128,8 +129,8 @@ def test_replay_of_a_run_that_ended_by_itself(tmp_path, capsys):
                               valid=True)
 
     rec = tmp_path / "fall.jsonl"
-    out = drive_session("paper-obstacles", Straight(), mode="human", record=rec, window=False,
-                        realtime=False)
+    out = drive_session(RunSpec("paper-obstacles", mode="human"), Straight(), record=rec,
+                        window=False, realtime=False)
     assert out.result.termination == "fall" and out.result.hit == "B"
     assert main(["replay", str(rec), "--out", str(tmp_path / "r")]) == 0
     summ = json.loads((tmp_path / "r" / "summary.json").read_text())
@@ -218,7 +219,7 @@ def test_the_recorded_scenario_reloads_identically(name, tmp_path):
     # A replay rebuilds the scenario from the recording alone: it must be the same scenario.
     sc = load_scenario(name, ["faults=[{kind = 'joystick_nan', start = 1.0}]"])
     assert math.isinf(sc.faults[0].duration)
-    loop = make_loop(sc, human=ReplaySource([]))
+    loop = RunSpec(sc).make_loop(human=ReplaySource([]))
     header = json.loads(json.dumps(session_header(loop, name)))
     again = session_scenario(Session(header=header, inputs=[], termination="stopped",
                                      hit=None, trace_csv="", summary={}))

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from mpcshare.cli.figures import load_experiment
-from mpcshare.runner import run_scenario
+from mpcshare.runner import simulate
 from mpcshare.scenario import load_scenario
 from mpcshare.sweep.study import Z95, wilson_interval
 from mpcshare.world.obstacles import Hole, Polygon
@@ -26,12 +26,12 @@ SC = "paper-limitation"
 
 @pytest.fixture(scope="module")
 def paper():
-    return run_scenario(SC, "collaborative", 0)
+    return simulate(SC, "collaborative", 0)
 
 
 @pytest.fixture(scope="module")
 def ours():
-    return run_scenario(SC, "collaborative", 0, FIX)
+    return simulate(SC, "collaborative", 0, FIX)
 
 
 def test_the_scenario_is_the_case_of_sec_2_4():
@@ -85,19 +85,19 @@ def test_the_person_steered_away_in_both_runs(paper, ours):
     ("ours with a person who does not react", FIX + ["human.avoid_distance=0"]),
 ])
 def test_what_does_not_keep_the_platform_out_of_the_ditch(name, overrides):
-    _, s = run_scenario(SC, "collaborative", 0, overrides)
+    _, s = simulate(SC, "collaborative", 0, overrides)
     assert s["termination"] == "fall" and s["hit"] == "H", (name, s)
 
 
 def test_ours_with_clearance_constraints_still_reaches_e():
-    _, s = run_scenario(SC, "collaborative", 0, FIX + list(FIG9.CLEARANCE))
+    _, s = simulate(SC, "collaborative", 0, FIX + list(FIG9.CLEARANCE))
     assert s["termination"] == "goal", s
 
 
 # -- the fix's settings keep the paper's outcomes (tests/loop/test_paper_outcomes.py) --------
 @pytest.fixture(scope="module")
 def obstacles_runs_with_fix():
-    return {m: run_scenario("paper-obstacles", m, 0, FIX) for m in ("human", "anm",
+    return {m: simulate("paper-obstacles", m, 0, FIX) for m in ("human", "anm",
                                                                       "collaborative")}
 
 
@@ -126,7 +126,7 @@ def test_fix_keeps_alpha_small_near_b_and_close_to_one_near_c(obstacles_runs_wit
 
 
 def test_fix_keeps_ten_of_ten_doorway_trials_with_tremor():
-    out = [run_scenario("paper-doorway", "collaborative", s, FIX)[1] for s in range(10)]
+    out = [simulate("paper-doorway", "collaborative", s, FIX)[1] for s in range(10)]
     assert [s["termination"] for s in out] == ["goal"] * 10
 
 

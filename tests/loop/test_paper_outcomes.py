@@ -9,12 +9,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mpcshare.runner import run_scenario
+from mpcshare.runner import simulate
 
 
 @pytest.fixture(scope="module")
 def obstacles_runs():
-    return {m: run_scenario("paper-obstacles", m) for m in ("human", "anm", "collaborative")}
+    return {m: simulate("paper-obstacles", m) for m in ("human", "anm", "collaborative")}
 
 
 def test_human_alone_avoids_b_and_hits_c(obstacles_runs):
@@ -53,5 +53,5 @@ def test_alpha_in_unit_interval_and_phases_consistent(obstacles_runs):
 
 
 def test_ten_of_ten_doorway_trials_pass_with_tremor():
-    out = [run_scenario("paper-doorway", "collaborative", seed=s)[1] for s in range(10)]
+    out = [simulate("paper-doorway", "collaborative", seed=s)[1] for s in range(10)]
     assert [s["termination"] for s in out] == ["goal"] * 10

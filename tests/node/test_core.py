@@ -14,8 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mpcshare.loop import StepRecord, make_loop
+from mpcshare.loop import StepRecord
 from mpcshare.node import NodeParams, SharedControlNode, SimulatedRobot, feed, run_node
+from mpcshare.runspec import RunSpec
 from mpcshare.scenario import load_scenario
 from mpcshare.world.scan import LaserScan
 
@@ -41,7 +42,7 @@ def test_node_on_an_ideal_base_reproduces_the_loop_record_for_record(case):
     own execution), the node's records are the loop's, exactly, and the run ends alike."""
     name, mode, over = CASES[case]
     sc = load_scenario(name, over)
-    ref = make_loop(sc, mode=mode, seed=3).run()
+    ref = RunSpec(sc, mode=mode, seed=3).make_loop().run()
     got = run_node(SharedControlNode(sc, mode), SimulatedRobot(sc, seed=3, mode=mode), "ideal")
     assert (got.termination, got.hit) == (ref.termination, ref.hit)
     assert len(got.records) == len(ref.records)
@@ -56,7 +57,7 @@ def test_paper_doorway_through_a_twist_base_keeps_the_outcome_and_the_path_withi
     doorway still reaches the goal in the same number of steps and the path stays within
     1 cm of `mpcshare run`'s (2.8 mm measured)."""
     sc = load_scenario("paper-doorway")
-    ref = make_loop(sc).run()
+    ref = RunSpec(sc).make_loop().run()
     got = run_node(SharedControlNode(sc), SimulatedRobot(sc), "twist")
     assert got.termination == ref.termination == "goal"
     assert abs(len(got.records) - len(ref.records)) <= 2

@@ -142,7 +142,7 @@ def test_outputs_get_the_usual_file_mode(tmp_path):
 def _res_and_summary(t_max: float):
     from mpcshare.runner import simulate
 
-    _, res, summary = simulate("paper-obstacles", "human", 0, [f"sim.t_max={t_max}"])
+    res, summary = simulate("paper-obstacles", "human", 0, [f"sim.t_max={t_max}"])
     return res, summary
 
 

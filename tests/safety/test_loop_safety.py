@@ -1,6 +1,6 @@
 """The safety layer in the closed loop: faults stop the platform, invariants always hold.
 
-Loop level: ``mpcshare.loop.make_loop(load_scenario("paper-obstacles", overrides))``
+Loop level: ``RunSpec("paper-obstacles", overrides=...).make_loop()``
 stepped to its end. The fault tests need the loop's safety hooks (``loop.injector``,
 ``loop.supervisor``) and skip, saying so, until the loop has them. The invariants under
 hypothesis (alpha in [0, 1], commands within the limits, no NaN in the trace) hold with or
@@ -21,11 +21,10 @@ ONSET = 1.0  # [s]: the platform is at speed by then, and far from B, C and D
 
 
 def build(overrides=(), human=None, mode="collaborative", seed=0):
-    from mpcshare.loop import make_loop
-    from mpcshare.scenario import load_scenario
+    from mpcshare.runspec import RunSpec
 
-    return make_loop(load_scenario("paper-obstacles", list(overrides)), mode=mode, seed=seed,
-                     human=human)
+    return RunSpec("paper-obstacles", mode=mode, seed=seed,
+                   overrides=tuple(overrides)).make_loop(human=human)
 
 
 def has_hooks(loop) -> bool:
@@ -57,7 +56,8 @@ class Watch:
             return step(state, setpoint, T, *a, **k)
 
         loop.execution.step = watched
-        self.records = list(loop.iterate())
+        self.result = loop.run()
+        self.records = self.result.records
 
     def col(self, name):
         return np.array([getattr(r, name) for r in self.records])
@@ -120,7 +120,7 @@ def test_fault_stops_the_platform_within_the_braking_distance(kind):
     travel = math.hypot(end[0] - x[k_f], end[1] - y[k_f])
     assert travel <= v0 ** 2 / (2 * a_max) + v0 * T + 1e-6, (travel, v0)
     # The run ends "stopped", the fault named; and nothing after the stop moved it.
-    assert loop.termination == "stopped"
+    assert w.result.termination == "stopped"
     assert loop.supervisor.end_fault == kind
     stop_after = loop.scenario.safety.stop_after
     assert (len(w.records) - k_f) * T <= v0 / a_max + stop_after + 3 * T
@@ -152,7 +152,7 @@ def test_a_fault_that_clears_under_a_released_stick_lets_the_run_go_on():
     t, fault, x = w.col("t"), w.col("fault"), w.col("x")
     assert set(fault[(t > 0.95) & (t < 1.45)]) == {"joystick_nan"}  # latched past 1.3 s
     assert set(fault[t > 1.55]) == {""}
-    assert loop.termination == "timeout" and x[-1] > x[round(2.0 / T)] + 0.3
+    assert w.result.termination == "timeout" and x[-1] > x[round(2.0 / T)] + 0.3
 
 
 def test_switch_on_with_the_stick_deflected_no_motion_until_neutral():
@@ -176,7 +176,7 @@ def test_switch_on_deflected_injected_holds_a_modelled_human():
     need_hooks(loop)
     w = Watch(loop)
     assert np.all(w.col("x") == 0.0) and np.all(w.col("y") == 0.0)
-    assert loop.termination == "stopped"
+    assert w.result.termination == "stopped"
     assert loop.supervisor.end_fault == "switch_on_deflected"
 
 

@@ -300,13 +300,13 @@ def test_bad_parameters_are_value_errors_naming_them():
 def _run(scenario, overrides, mode="collaborative", seed=0):
     from mpcshare.runner import simulate
 
-    loop, res, summary = simulate(scenario, mode, seed, overrides)
-    return loop, res, summary
+    res, summary = simulate(scenario, mode, seed, overrides)
+    return res, summary
 
 
 def test_the_paper_runs_are_unchanged_while_it_is_off():
     """Off by default: no trace column set, no summary key, and fig. 6's outcomes stand."""
-    _, res, summary = _run("paper-obstacles", [], mode="human")
+    res, summary = _run("paper-obstacles", [], mode="human")
     assert summary["termination"] == "collision" and summary["hit"] == "C"
     assert "protective_stops" not in summary
     assert not any(r.protective for r in res.records)
@@ -314,7 +314,7 @@ def test_the_paper_runs_are_unchanged_while_it_is_off():
 
 def test_the_human_alone_stops_short_of_C_instead_of_hitting_it():
     """Fig. 6's human-alone run hits C; with the protective stop it stops in front of it."""
-    _, res, summary = _run("paper-obstacles", ["safety.protective_stop=true", "sim.t_max=20"],
+    res, summary = _run("paper-obstacles", ["safety.protective_stop=true", "sim.t_max=20"],
                            mode="human")
     assert summary["termination"] == "timeout"
     assert summary["protective_stops"] == sum(r.protective for r in res.records) > 0
@@ -337,9 +337,9 @@ STUCK = 'faults=[{{kind="joystick_deflected", start={t!r}, duration=inf}}]'
 def test_runs_that_collide_without_the_stop_do_not_with_it(scenario, mode, seed, extra, hit):
     """The fault study's collisions (a stick stuck forward, and scenario 1's own collision
     with C under tremor), each run with and without the protective stop."""
-    _, _, without = _run(scenario, extra, mode, seed)
+    _, without = _run(scenario, extra, mode, seed)
     assert (without["termination"], without.get("hit")) == ("collision", hit)
-    _, res, with_ = _run(scenario, extra + ["safety.protective_stop=true"], mode, seed)
+    res, with_ = _run(scenario, extra + ["safety.protective_stop=true"], mode, seed)
     assert with_["termination"] in ("goal", "timeout"), with_["termination"]
     assert with_["protective_stops"] > 0
     # It stops short of contact by about the margin (the laser's noise and the path's
@@ -353,7 +353,7 @@ def test_a_platform_stopped_beside_C_does_not_forget_it():
     ov = ["human.tremor_amplitude=0.0", "human.speed=0.5", "human.lookahead=1.0",
           "platform.v_max=0.5", "sim.t_max=20", "start=[2.6, 0.0, 0.0]",
           "human.route=[[7.0, 0.0]]", STUCK.format(t=6.0), "safety.protective_stop=true"]
-    _, res, summary = _run("paper-obstacles", ov, "collaborative", 1)
+    res, summary = _run("paper-obstacles", ov, "collaborative", 1)
     assert summary["termination"] != "collision", summary.get("hit")
     assert summary["protective_stops"] > 30  # it did stand there, refusing the stick
     assert summary["min_clearance_m"] > 0.01
@@ -363,7 +363,7 @@ def test_a_door_post_grazed_from_beside_is_not_forgotten():
     """The fault study found this: a stick stuck forward at 12 s, seed 8, the platform
     squeezing through D; the post's corner was dropped as seen while only grazed."""
     ov = ["human.tremor_amplitude=0.08", STUCK.format(t=12.0), "safety.protective_stop=true"]
-    _, _, summary = _run("paper-obstacles", ov, "collaborative", 8)
+    _, summary = _run("paper-obstacles", ov, "collaborative", 8)
     assert summary["termination"] != "collision", summary.get("hit")
     assert summary["min_clearance_m"] > 0.01
 
@@ -390,10 +390,10 @@ def test_with_the_protective_stop_nothing_the_laser_sees_is_touched(scenario, mo
           "sim.t_max=20", *START[scenario]]
     if onset < 10.0:
         ov.append(STUCK.format(t=onset))
-    _, res, summary = _run(scenario, ov + ["safety.protective_stop=true"], mode, seed)
+    res, summary = _run(scenario, ov + ["safety.protective_stop=true"], mode, seed)
     assert summary["termination"] != "collision", (summary.get("hit"), summary["steps"])
     assert summary["min_clearance_m"] > 0.0
-    _, _, without = _run(scenario, ov, mode, seed)
+    _, without = _run(scenario, ov, mode, seed)
     WITHOUT["runs"] += 1
     WITHOUT["collisions"] += without["termination"] == "collision"
 

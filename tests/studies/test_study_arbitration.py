@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from mpcshare.cli.figures import load_experiment
+from mpcshare.runspec import RunSpec
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 STUDY = load_experiment(EXPERIMENTS / "study_arbitration.py")
@@ -37,8 +38,8 @@ def test_human_alone_has_no_disagreement_and_collaboration_has_some(quick):
 
 
 def test_disagreement_is_measured_on_the_trace():
-    s = STUDY.arbitration_trial("paper-obstacles", "collaborative", 0,
-                                ["sim.t_max=12.0"])
+    s = STUDY.arbitration_trial(RunSpec("paper-obstacles", "collaborative", 0,
+                                        ("sim.t_max=12.0",)))
     # Bounded by the human's own step plus the ANM's (both about 30 mm at 0.3 m/s).
     assert 0.0 < s["disagreement_mm"] < 2 * s["step_mm"] + 1e-9
     assert s["disagreement_corr_mm"] > s["disagreement_mm"]  # all of it is in correction

@@ -47,8 +47,8 @@ def test_sequencer_output_is_between_human_and_blend_on_the_trace():
     # U(k) = (1 - g) U_h(k) + g U_m(k) under constant prediction: the relation the fragment's
     # reading of eq. 22 rests on, checked on a closed-loop trace with R_a = I (g = 0.5).
     over = ["human.tremor_amplitude=0.08", "sequencer.r=[1.0, 1.0, 1.0]", "sim.t_max=15.0"]
-    loop, res, _ = simulate("paper-obstacles", "collaborative", 3, over)
-    g = STUDY.first_gain(loop.scenario)
+    res, _ = simulate("paper-obstacles", "collaborative", 3, over)
+    g = STUDY.first_gain(res.scenario)
     a = res.column("alpha")
     assert (a > 0).any()
     for ax in ("x", "y", "theta"):

@@ -52,7 +52,7 @@ def test_rows_hold_the_trial_the_summary_and_the_provenance(tmp_path, small_spec
         assert key in columns
     for t in sweep.trials():
         row = rows[t.key]
-        expected = fake_trial(**t.kwargs())
+        expected = fake_trial(t.run_spec())
         assert row["status"] == "ok" and row["error"] is None
         assert (row["mode"], row["seed"], row["scenario"]) == (t.mode, t.seed, "paper-doorway")
         assert json.loads(row["params"]) == t.params

@@ -34,7 +34,7 @@ def test_real_trials_give_identical_rows_serially_and_on_processes(
     assert_same_rows(rows, rows_of(tmp_path / "pool.sqlite"))
     # A row is the trial's summary.json, flattened: check one against a direct call.
     t = sweep.trials()[-1]
-    direct = flatten_summary(run_trial(**t.kwargs()))
+    direct = flatten_summary(run_trial(t.run_spec()))
     for col, value in direct.items():
         if col not in ("wall_time_s", "sequencer_solve_us_median", "sequencer_solve_us_p99"):
             assert rows[t.key][col] == (int(value) if isinstance(value, bool) else value), col
