@@ -7,7 +7,7 @@ import tomllib
 import numpy as np
 import pytest
 
-from mpcshare.loop import make_loop
+from mpcshare.runspec import RunSpec
 from mpcshare.scenario import builtin_scenarios, load_scenario, scenario_to_toml
 from mpcshare.world.generate import generate
 
@@ -43,7 +43,7 @@ def test_a_written_scene_runs_as_the_original(tmp_path):
     sc = generate("field", np.random.default_rng(9))
     path = tmp_path / "field.toml"
     path.write_text(scenario_to_toml(sc))
-    a = make_loop(sc, mode="human", seed=3).run()
-    b = make_loop(load_scenario(path), mode="human", seed=3).run()
+    a = RunSpec(sc, mode="human", seed=3).make_loop().run()
+    b = RunSpec(load_scenario(path), mode="human", seed=3).make_loop().run()
     assert [r.x for r in a.records] == [r.x for r in b.records]
     assert a.termination == b.termination

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mpcshare.execution.plant import Unicycle
-from mpcshare.loop import make_loop
+from mpcshare.runspec import RunSpec
 from mpcshare.scenario import Scenario
 from mpcshare.world import Hole, World
 from mpcshare.world.generate import (
@@ -104,7 +104,7 @@ def test_the_human_alone_drives_every_route_in_their_own_world(kind, driver):
     for sc in generate_scenes(kind, 4, seed=11, params=params(kind, driver)):
         hw = human_world(sc)
         assert not laser_only_ids(hw)
-        res = make_loop(hw, mode="human", seed=0).run()
+        res = RunSpec(hw, mode="human", seed=0).make_loop().run()
         assert res.termination == "goal", (sc.name, sc.description, res.termination, res.hit)
 
 
