@@ -7,13 +7,15 @@ import dataclasses
 import numpy as np
 import pytest
 
-from mpcshare.loop import RunResult, StepRecord, make_loop
+from mpcshare.execution import UnicycleState
+from mpcshare.loop import RunResult, StepRecord
 from mpcshare.runner import (
     SUMMARY_KEYS,
     alpha_total_variation,
     mean_intervention,
     summarize,
 )
+from mpcshare.runspec import RunSpec
 from mpcshare.scenario import load_scenario
 
 _ZERO = {f.name: (0.0 if f.type in ("float", float) else "") for f in
@@ -30,7 +32,7 @@ def record(k: int, alpha: float = 0.0, u=(0.0, 0.0, 0.0), uh=(0.0, 0.0, 0.0)) ->
 
 def run_of(records: list[StepRecord]) -> RunResult:
     return RunResult(load_scenario("paper-obstacles"), "collaborative", 0, records, "timeout",
-                     None, 0.0, 0, "riccati", 1)
+                     None, 0.0, 0, "riccati", 1, UnicycleState(0.0, 0.0, 0.0, 0.0, 0.0))
 
 
 def test_total_variation_of_on_off_pulses_is_two_per_pulse():
@@ -54,8 +56,8 @@ def test_summary_carries_both_from_the_records():
     recs = [record(0, 0.0, (0.03, 0.0, 0.5), (0.03, 0.0, 0.0)),
             record(1, 0.9, (0.06, 0.04, 0.0), (0.03, 0.0, 0.0)),
             record(2, 0.0, (0.0, 0.0, 0.0), (0.0, 0.01, 0.0)),
-            record(3, 0.5, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))]
-    s = summarize(run_of(recs), (0.0, 0.0, 0.0))
+            record(3, 0.5, (0.0, 0.0, 0.0))]
+    s = summarize(run_of(recs))
     assert s["alpha_total_variation"] == pytest.approx(0.9 + 0.9 + 0.5)
     assert s["mean_intervention_m"] == pytest.approx((0.0 + 0.05 + 0.01 + 0.0) / 4)
     assert list(s)[: len(SUMMARY_KEYS)] == list(SUMMARY_KEYS)
@@ -63,8 +65,8 @@ def test_summary_carries_both_from_the_records():
 
 def test_human_alone_is_never_intervened_on():
     # In human mode alpha = 0 at every step and U = U_h: both are exactly 0.
-    res = make_loop(load_scenario("paper-obstacles", ["sim.t_max=8.0"]), mode="human").run()
-    s = summarize(res, (0.0, 0.0, 0.0))
+    res = RunSpec("paper-obstacles", mode="human", overrides=("sim.t_max=8.0",)).make_loop().run()
+    s = summarize(res)
     assert s["alpha_total_variation"] == 0.0 and s["mean_intervention_m"] == 0.0
 
 
@@ -72,8 +74,8 @@ def test_paper_scheme_on_scenario_1_has_alpha_pulses():
     # Collaboration on paper-obstacles corrects round C: alpha leaves 0 and comes back (in
     # pulses: 16.2 over the run, measured), so its total variation is at least twice its
     # maximum; U departs from U_h, by no more than |U| + |U_h| (the triangle inequality).
-    res = make_loop(load_scenario("paper-obstacles"), mode="collaborative").run()
-    s = summarize(res, (0.0, 0.0, 0.0))
+    res = RunSpec("paper-obstacles", mode="collaborative").make_loop().run()
+    s = summarize(res)
     assert s["alpha_total_variation"] >= 2 * s["max_alpha"] > 0
     bound = (np.hypot(res.column("u_x"), res.column("u_y"))
              + np.hypot(res.column("uh_x"), res.column("uh_y"))).mean()
