@@ -50,9 +50,7 @@ def recorded_inputs(n_max: int = 400) -> tuple[Any, list[dict[str, Any]]]:
         return out
 
     seq.step = spy
-    for _ in loop.iterate():
-        if len(calls) >= n_max:
-            break
+    loop.run(stop=lambda done: len(calls) >= n_max)
     return sc, calls
 
 

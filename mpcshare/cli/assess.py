@@ -50,27 +50,17 @@ def handle(args: argparse.Namespace) -> int:
     from mpcshare.assess import ASSESS_COLUMNS, assess, summarize_assessment, trace_rows
     from mpcshare.atomic import OutputError, atomic_write_files
     from mpcshare.errors import InputError
-    from mpcshare.loop import make_loop
-    from mpcshare.scenario import load_scenario
-    from mpcshare.sequencer import BackendNotFound
+    from mpcshare.runspec import RunSpec
     from mpcshare.world.recordings import DEFAULT_PERIOD, read_recording
 
     if args.scheme not in SCHEMES:
         raise InputError("argument", "--scheme",
                          f"unknown scheme {args.scheme!r} (available: {', '.join(SCHEMES)})")
-    if args.horizon is not None and args.horizon < 1:
-        raise InputError("argument", "--horizon", "must be >= 1")
     period = DEFAULT_PERIOD if args.period is None else args.period
     if not (math.isfinite(period) and period > 0):
         raise InputError("argument", "--period", f"must be > 0 [s], got {period}")
-    sc = load_scenario(args.scenario, list(args.overrides))
-    try:
-        loop = make_loop(sc, mode=args.mode, seed=0, backend=args.backend,
-                         horizon=args.horizon)
-    except BackendNotFound as e:
-        raise InputError("argument", "--sequencer", str(e)) from None
-    except (ImportError, KeyError, ValueError) as e:
-        raise InputError(sc.source, "(scenario)", str(e)) from None
+    loop = RunSpec(args.scenario, mode=args.mode, seed=0, overrides=tuple(args.overrides),
+                   backend=args.backend, horizon=args.horizon).make_loop()
     rec = read_recording(args.recording, scan=args.scan, odom=args.odom, cmd=args.cmd,
                          period=period)
     with tqdm(total=len(rec), unit="scan", desc="assess", disable=not sys.stderr.isatty(),

@@ -3,8 +3,8 @@
 A building trial is an ordinary scenario whose only obstacle is a map built from a recording
 (a ``type = "map"`` obstacle naming the map's YAML), with a start, a goal and the human
 model's route between them (:mod:`mpcshare.world.gridroute`), run through the one loop
-(:func:`mpcshare.loop.make_loop`). Its outcome (:func:`trial_outcome`) adds to the run's
-termination the measures a study compares schemes by:
+(:meth:`mpcshare.runspec.RunSpec.make_loop`). Its outcome (:func:`trial_outcome`) adds to
+the run's termination the measures a study compares schemes by:
 
 - ``freeze``: the platform, away from the goal, moved less than ``FREEZE_DISTANCE`` over
   ``FREEZE_S`` at some point (the assist held it, or it was stuck);
@@ -105,14 +105,14 @@ def run_building_trial(job: dict[str, Any]) -> dict[str, Any]:
     Returns the outcome, the job's labels (every key but ``doc``) and the path
     (``xy``, every 5th pose) for figures.
     """
-    from mpcshare.loop import make_loop
+    from mpcshare.runspec import RunSpec
     from mpcshare.scenario import scenario_from_dict
 
     sc = scenario_from_dict(job["doc"], job.get("source", "<building>"))
-    loop = make_loop(sc, mode=job.get("mode", "collaborative"), seed=int(job.get("seed", 0)))
-    res = loop.run()
+    res = RunSpec(sc, mode=job.get("mode", "collaborative"),
+                  seed=int(job.get("seed", 0))).make_loop().run()
     out = trial_outcome(res)
-    xy = np.array([[r.x, r.y] for r in res.records] + [loop.pose[:2].tolist()])
+    xy = np.array([[r.x, r.y] for r in res.records] + [res.final_pose[:2].tolist()])
     out["xy"] = xy[::5].tolist() + [xy[-1].tolist()]
     out.update({k: v for k, v in job.items() if k != "doc"})
     return out

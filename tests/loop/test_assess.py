@@ -18,7 +18,7 @@ import pytest
 from mpcshare.assess import assess, footprint_clearance, summarize_assessment
 from mpcshare.cli import main
 from mpcshare.human import HumanInput, joystick_to_command
-from mpcshare.loop import make_loop
+from mpcshare.runspec import RunSpec
 from mpcshare.scenario import load_scenario
 from mpcshare.world.recordings import Recording, read_recording, write_bag
 
@@ -28,13 +28,15 @@ SCENARIO = "paper-obstacles"
 def closed_loop_recording(overrides=()):
     """Run the closed loop; return its records and a Recording of what it sensed and did."""
     sc = load_scenario(SCENARIO, list(overrides))
-    loop = make_loop(sc)
-    records, scans, poses, cmds = [], [], [], []
-    for rec in loop.iterate():
-        records.append(rec)
+    loop = RunSpec(sc).make_loop()
+    scans, poses, cmds = [], [], []
+
+    def sensed(rec):
         scans.append(loop.last_scan)
         poses.append([rec.x, rec.y, rec.theta])
         cmds.append(joystick_to_command(HumanInput(rec.t, rec.jv, rec.jw, True), sc.platform))
+
+    records = loop.run(on_step=sensed).records
     recording = Recording(source="<closed loop>", format="memory", scans=scans,
                           poses=np.array(poses), mount=(sc.laser.mount_x, 0.0, 0.0),
                           commands=np.array(cmds), command_kind="twist",
@@ -59,7 +61,7 @@ def _check_equal(records, res, atol):
 
 def test_assess_gives_the_closed_loops_alpha_back(run):
     sc, records, recording = run
-    res = assess(recording, make_loop(sc))
+    res = assess(recording, RunSpec(sc).make_loop())
     # The loop corrects the human near C: the claim is not met trivially by alpha = 0.
     assert max(r.alpha for r in records) > 0.9
     _check_equal(records, res, atol=1e-12)
@@ -72,7 +74,7 @@ def test_assess_clearance_to_the_returns_bounds_the_true_clearance():
     # nearest obstacle is in the laser's view, it is that distance to within the beams'
     # spacing. (Beside and behind, the scan does not see it: no equality there.)
     sc, records, recording = closed_loop_recording(["laser.noise_std=0.0"])
-    res = assess(recording, make_loop(sc))
+    res = assess(recording, RunSpec(sc).make_loop())
     ours = res.column("clearance")
     loop = np.array([r.clearance for r in records])
     assert np.all(ours >= loop - 1e-9)
@@ -93,7 +95,7 @@ def test_assess_through_a_bag_matches_to_float32(tmp_path, run, version):
     write_bag(bag, recording.scans, recording.poses, recording.commands, version=version,
               mount=recording.mount)
     rec = read_recording(bag)
-    res = assess(rec, make_loop(sc))
+    res = assess(rec, RunSpec(sc).make_loop())
     # Ranges travel as float32 (about 1e-7 m); headings as quaternions.
     assert [r.phase for r in res.records] == [r.phase for r in records]
     np.testing.assert_allclose(res.column("alpha"), [r.alpha for r in records], atol=1e-4)
@@ -113,7 +115,7 @@ def test_motion_between_poses_stands_in_for_a_missing_command(run):
     sc, records, recording = run
     bare = Recording(source="<bare>", format="memory", scans=recording.scans,
                      poses=recording.poses, pose_source="simulation")
-    res = assess(bare, make_loop(sc))
+    res = assess(bare, RunSpec(sc).make_loop())
     assert res.command_source == "motion between poses"
     v = np.hypot(np.diff(recording.poses[:, 0]), np.diff(recording.poses[:, 1])) / sc.sim.T
     np.testing.assert_allclose(np.abs(res.column("v_h")[:-1]), v, rtol=1e-3, atol=1e-9)
@@ -137,7 +139,7 @@ def test_assess_command_writes_trace_summary_and_figure(tmp_path, capsys, run):
     assert {"p_h", "p_c", "d_h", "d_c", "alpha", "phase", "uh_x", "u_x", "clearance",
             "would_hit", "solve_us"} <= set(rows[0])
     assert (out / "assess.png").stat().st_size > 10_000
-    res = assess(read_recording(bag), make_loop(sc))
+    res = assess(read_recording(bag), RunSpec(sc).make_loop())
     assert summary["correction_fraction"] == summarize_assessment(res)["correction_fraction"]
 
 
