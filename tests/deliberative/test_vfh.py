@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from mpcshare.deliberative import VFH, CertaintyGrid, VFHParams
@@ -159,6 +159,12 @@ def test_rotating_scan_pose_and_target_rotates_the_direction(method, ranges, x, 
                                                               target, k):
     # A quarter turn about the world origin maps the grid's cell lattice onto itself and
     # shifts the 72 sectors by 18 k: the whole decision must rotate with the scene.
+    # A cell whose centre is seen from the platform exactly along a sector boundary (a row,
+    # a column or a diagonal of the lattice through the platform: 0, 45, 90 degrees) is put
+    # in one sector or its neighbour by the last bit of atan2, before and after the turn
+    # alike; equivariance is exact only off those lines.
+    fx, fy = (x / 0.1) % 1.0, (y / 0.1) % 1.0
+    assume(min(abs(fx - 0.5), abs(fy - 0.5), abs(fx - fy), abs(fx + fy - 1.0)) > 1e-6)
     pose = (x, y, th)
     scanner = (x + 0.2 * math.cos(th), y + 0.2 * math.sin(th), th)
     fov = (-math.pi / 2, math.pi / 2)
