@@ -130,7 +130,7 @@ class FieldParams:
         The goal's y is drawn in ``[-goal_offset, goal_offset]`` [m].
     heading_jitter : float
         The start heading is drawn in ``[-heading_jitter, heading_jitter]`` [rad] about the
-        direction of the goal.
+        direction of the person's first leg (the goal's, for a straight driver).
     n_obstacles : (int, int)
         Inclusive range of the number of obstacles.
     size : (float, float)
@@ -169,7 +169,7 @@ class FieldParams:
     p_hole: _Frac = 0.5
     on_line: _Frac = 0.6
     line_spread: Annotated[float, Field(ge=0)] = 0.3
-    keep_out: Annotated[float, Field(ge=0)] = 0.3
+    keep_out: Annotated[float, Field(ge=0)] = 0.5
     gap: Annotated[float, Field(ge=0)] = 0.05
     driver: Literal["route", "straight"] = "route"
     scene: SceneParams = SceneParams()
@@ -248,6 +248,8 @@ class _Draft:
     goal: tuple[float, float, float]
     line: list[tuple[float, float]]  # the straight driver's way: start, corners, goal
     what: str
+    #: The start heading's offset [rad] from the person's first leg (None: keep the start's).
+    jitter: float | None = None
     obstacles: list[dict[str, Any]] = field(default_factory=list)
     counts: dict[str, int] = field(default_factory=dict)
 
@@ -414,6 +416,9 @@ def _generate(rng: np.random.Generator, p: Any, name: str, kind: str, draw: Any)
             route = plan_route(human, sp.platform, d.start, d.goal, RouteParams(sp.clearance))
         if route is None:
             continue
+        if d.jitter is not None:  # the person starts facing (about) along their first leg
+            (x, y, _), (wx, wy) = d.start, route[0]
+            d.start = (x, y, math.atan2(wy - y, wx - x) + d.jitter)
         desc = (f"{d.what} (mpcshare.world.generate, {p.driver} driver): "
                 f"{_count_text(d.counts)}; drawn at attempt {attempt + 1}")
         sc = _finish(name, desc, d.start, d.goal, d.obstacles, list(route), sp)
@@ -433,10 +438,11 @@ def _draw_field(rng: np.random.Generator, p: FieldParams) -> _Draft:
     length = float(rng.uniform(*p.length))
     gy = float(rng.uniform(-p.goal_offset, p.goal_offset))
     head = math.atan2(gy, length)
-    start = (0.0, 0.0, head + float(rng.uniform(-p.heading_jitter, p.heading_jitter)))
+    jitter = float(rng.uniform(-p.heading_jitter, p.heading_jitter))
+    start = (0.0, 0.0, head + jitter)
     goal = (length, gy, head)
     d = _Draft(start=start, goal=goal, line=[start[:2], goal[:2]],
-               what=f"Random field from (0, 0) to ({length:.2f}, {gy:.2f})")
+               what=f"Random field from (0, 0) to ({length:.2f}, {gy:.2f})", jitter=jitter)
     n = int(rng.integers(p.n_obstacles[0], p.n_obstacles[1] + 1))
     placed: list[tuple[float, float, float]] = []
     for _ in range(n):
