@@ -181,8 +181,8 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     png = out / f"{NAME}.png"
     plotting.save_figure(fig, png)
     md = out / f"{NAME}.md"
-    atomic_write_text(md, fragment(cells, schemes, groups, passable, n_scenes, rep, timing,
-                                   time.perf_counter() - t0, quick))
+    atomic_write_text(md, fragment(cells, trials, schemes, groups, passable, n_scenes, rep,
+                                   timing, time.perf_counter() - t0, quick))
     return {"cells": cells, "schemes": schemes, "passable": passable, "markdown": md,
             "figure": png, "report": rep}
 
@@ -200,7 +200,39 @@ def _spread(values: list[float]) -> str:
     return f"{v.mean():.3g} (median {np.median(v):.3g}, max {v.max():.3g})"
 
 
-def fragment(cells: dict, schemes: tuple[str, ...], groups: list[str],
+def versus(cells: dict, a: str, b: str) -> str:
+    """Scheme a against scheme b, pooled: each outcome above, below or not distinguishable.
+
+    Above / below: the two 95 % Wilson intervals do not overlap.
+    """
+    parts = []
+    for key, label in OUTCOMES:
+        ca, cb = cells[("all", a)][key], cells[("all", b)][key]
+        if not (ca["n"] and cb["n"]):
+            continue
+        word = ("above" if ca["lo"] > cb["hi"] else "below" if ca["hi"] < cb["lo"]
+                else "not distinguishable from")
+        parts.append(f"{label} {ca['k']}/{ca['n']} vs {cb['k']}/{cb['n']} ({word} `{b}`'s)")
+    return f"`{a}` against `{b}`: " + "; ".join(parts)
+
+
+def paired_ratios(trials: dict, a: str, b: str, key: str) -> list[float]:
+    """Scene by scene, ``key`` of scheme a over scheme b's (scenes where b's is > 0)."""
+    by_scene_b = {t["scene"]: float(t[key]) for (_, s), v in trials.items() if s == b
+                  for t in v}
+    return [float(t[key]) / by_scene_b[t["scene"]] for (_, s), v in trials.items() if s == a
+            for t in v if by_scene_b.get(t["scene"], 0.0) > 0.0]
+
+
+def failures(trials: dict, scheme: str) -> str:
+    """The scenes where a scheme did not reach the goal: ``scene: termination (hit)``."""
+    out = [f"{t['scene']}: {t['termination']}" + (f" ({t['hit']})" if t.get("hit") else "")
+           for (_, s), v in sorted(trials.items()) if s == scheme for t in v
+           if t["termination"] != "goal"]
+    return ", ".join(out) or "none"
+
+
+def fragment(cells: dict, trials: dict, schemes: tuple[str, ...], groups: list[str],
              passable: dict[str, bool], n_scenes: int, rep: Any, timing: tuple[float, int],
              elapsed: float, quick: bool) -> str:
     """The Markdown fragment of the study (figures/studies/schemes.md)."""
@@ -225,6 +257,26 @@ def fragment(cells: dict, schemes: tuple[str, ...], groups: list[str],
             f"`{s}`: {c['collision']['k']} collisions and {c['fall']['k']} falls in "
             f"{c['n']} trials, goal reached in {c['success']['k']}, "
             f"{c['freeze']['k']} freezes in the {c['freeze']['n']} passable scenes")
+    comparisons = []
+    if "paper" in schemes:
+        for sch in schemes:
+            if sch == "paper":
+                continue
+            tv = paired_ratios(trials, sch, "paper", "alpha_total_variation")
+            du = paired_ratios(trials, sch, "paper", "mean_intervention_m")
+            text = versus(cells, sch, "paper") + "."
+            if tv:
+                text += (f" Scene by scene, its alpha total variation over the paper's has "
+                         f"median {np.median(tv):.2f} (at most 1/4 in {sum(r <= 0.25 for r in tv)} "
+                         f"of {len(tv)} scenes where the paper's alpha moved)")
+            if du:
+                text += (f"; its mean intervention over the paper's has median "
+                         f"{np.median(du):.2f} ({len(du)} scenes)")
+            comparisons.append(text + ".")
+    fails = [f"- `{sch}`: {failures(trials, sch)}." for sch in schemes]
+    rerun = ("mpcshare run runs/scenes/schemes/SCENE.toml --set scheme=NAME --out DIR"
+             if "scheme" in Scenario.model_fields else
+             "mpcshare run runs/scenes/schemes/SCENE.toml --out DIR")
     h = cells[("all", HUMAN)]
     only = "" if "scheme" in Scenario.model_fields else (
         " The `scheme` key does not exist yet: only the paper's scheme runs (the defaults).")
@@ -256,7 +308,8 @@ def fragment(cells: dict, schemes: tuple[str, ...], groups: list[str],
         "",
         f"Passable: {n_pass} of {len(passable)} scenes. "
         + "; ".join(readings) + f". The human alone in the whole world: "
-        f"{h['collision']['k']} collisions and {h['fall']['k']} falls in {h['n']} trials.",
+        f"{h['collision']['k']} collisions and {h['fall']['k']} falls in {h['n']} trials."
+        + ("" if not comparisons else " " + " ".join(comparisons)),
         "",
         f"![schemes on random scenes](studies/{NAME}.png)",
         "",
@@ -267,6 +320,13 @@ def fragment(cells: dict, schemes: tuple[str, ...], groups: list[str],
         "<details><summary>Per group (kind, driver)</summary>",
         "",
         md_table(["group", *head], per_group),
+        "",
+        "</details>",
+        "",
+        "<details><summary>Scenes where a scheme did not reach the goal (rerun one: "
+        f"<code>{rerun}</code>)</summary>",
+        "",
+        *fails,
         "",
         "</details>",
     ]
