@@ -32,8 +32,8 @@ from mpcshare.human import HumanInput, HumanModel, HumanSource, arc_increment, j
 from mpcshare.modes import MODES
 from mpcshare.predictive import PredictiveLayer
 from mpcshare.safety.faults import FaultInjector
-from mpcshare.safety.protective import SAMPLE_SUBSTEPS, ProtectiveField
-from mpcshare.safety.supervisor import SafetySupervisor, limit_increment
+from mpcshare.safety.guard import GuardOutput, SafetyGuard
+from mpcshare.safety.supervisor import SafetySupervisor
 from mpcshare.scenario import Scenario
 from mpcshare.sequencer import Sequencer
 from mpcshare.world import Laser, World
@@ -197,10 +197,8 @@ class Loop:
         self.execution = ExecutionLayer(sc.platform, sc.controller)
         self.injector = FaultInjector(sc.faults, self.T)
         self.supervisor = SafetySupervisor(sc.safety, self.T)
-        self.protective: ProtectiveField | None = None
-        if sc.safety.protective_stop:
-            self.protective = ProtectiveField.for_platform(
-                sc.platform, self.T, sc.safety.protective_margin, sc.safety.protective_memory)
+        self.guard = SafetyGuard(sc.safety, sc.platform, self.T, self.execution,
+                                 points_for_sequencer=sc.sequencer.clearance is not None)
         self.predictive: PredictiveLayer | None = None
         if predictive and mode == "collaborative":
             self.predictive = PredictiveLayer(sc, self.T)
@@ -216,8 +214,7 @@ class Loop:
         self.sequencer.reset()
         self.injector.reset()
         self.supervisor.reset()
-        if self.protective is not None:
-            self.protective.reset()
+        self.guard.reset()
         if self.predictive is not None:
             self.predictive.reset()
         self.fault: str | None = None
@@ -235,69 +232,51 @@ class Loop:
         return np.array([s.x, s.y, s.theta])
 
     def step(self) -> StepRecord:
-        """Advance one period T through the three layers; return the step's record."""
-        sc = self.scenario
-        pose = self.pose
-        t = self.t
-        # Sensing, with any injected fault; the supervisor checks both inputs before use.
+        """Advance one period T through the layers (the README's diagram); return its record.
+
+        sense (laser, human, injected faults) -> supervise (the supervisor's verdict on both)
+        -> human (U_h) -> deliberative (U_c, alpha, X_m) -> sequencer (U) -> guard (execute
+        or refuse the set point X(k) + U(k)) -> record.
+        """
+        pose, t = self.pose, self.t
+        # Sense, with any injected fault.
         scan = self.injector.scan(t, self.laser.scan(pose, self._rng_laser, t))
         self.last_scan = scan
         raw = self.human.step(t, pose)
         self.inputs.append(raw)  # recorded before injection: a replay re-injects
         if self.mode == "anm":  # no human at the stick
             raw = HumanInput(t, 0.0, 0.0, True)
+        # Supervise: both inputs are checked before any layer uses them.
         verdict = self.supervisor.check(t, self.injector.human(t, raw), scan)
-        if self.protective is not None:  # what the laser saw, unless the scan was rejected
-            self.protective.observe(pose, scan if verdict.scan is scan else None)
-        inp, scan = verdict.inp, verdict.scan
-
-        # Human signal U_h(k): the joystick's (v, omega) along the exact arc over T.
-        v_h, w_h = joystick_to_command(inp, sc.platform)
+        self.guard.observe(pose, scan, accepted=verdict.scan is scan)
+        # Human: U_h(k), the joystick's (v, omega) along the exact arc over T.
+        v_h, w_h = joystick_to_command(verdict.inp, self.scenario.platform)
         u_h = arc_increment(pose[2], v_h, w_h, self.T)
-
-        # Deliberative layer: U_c, the indices, alpha, the mediated increment.
-        d = self.deliberative.step(scan, pose, u_h, self.goal, mode=self.mode)
-
-        # Sequencer: U(k) = U_h(k) + U_a(0) tracking X_m.
+        # Deliberative: U_c, the indices, alpha, the mediated increment.
+        d = self.deliberative.step(verdict.scan, pose, u_h, self.goal, mode=self.mode)
+        # Sequencer: U(k) = U_h(k) + U_a(0) tracking X_m (or the predictive layer's plan).
         seq_fail = "injected_failure" if self.injector.sequencer_fails(t) else None
-        limit = sc.safety.speed_limit_near_obstacles
-        points = (scan.hit_points()
-                  if sc.sequencer.clearance is not None or limit is not None else None)
+        points = self.guard.obstacle_points(verdict.scan)
         if self.predictive is not None:
             d, s = self.predictive.step(d, pose, (self.state.v, self.state.omega),
                                         (v_h, w_h), u_h, verdict.scan, seq_fail)
         else:
-            s = self.sequencer.step(pose, u_h, d.u_m, fail=seq_fail,
-                                    obstacle_points=points if sc.sequencer.clearance
-                                    is not None else None)
-        u = s.u
-        if limit is not None:
-            u = limit_increment(u, pose, points, sc.safety, self.T,
-                                speed=self.state.v, a_max=sc.platform.a_max)
-
-        # Execution: the position controller drives the plant to X(k) + U(k), or, on a
-        # fault that asks for it, the platform brakes to a stop within its limits.
-        # With the protective stop on, a command whose period and stop would come too close
-        # to what the laser has seen is refused, and the platform brakes instead.
-        refused = False
-        if verdict.brake:
-            out = self.execution.brake(self.state, self.T)
-        elif self.protective is None:
-            out = self.execution.step(self.state, pose + u, self.T)
-        else:
-            traj: list[tuple[float, float, float, float, float]] = []
-            out = self.execution.step(self.state, pose + u, self.T, traj)
-            every = SAMPLE_SUBSTEPS
-            period = np.array([r[:3] for r in traj[every - 1::every]],
-                              dtype=float).reshape(-1, 3)
-            path = np.concatenate([period, out.state.pose[None, :],
-                                   self.execution.braking_path(out.state, self.T, every)])
-            if not self.protective.allows(pose, path):
-                refused = True
-                out = self.execution.brake(self.state, self.T)
+            s = self.sequencer.step(pose, u_h, d.u_m, fail=seq_fail, obstacle_points=(
+                points if self.guard.points_for_sequencer else None))
+        # Guard: execute X(k) + U(k), or brake (a fault, or the protective stop refusing).
+        g = self.guard.execute(self.state, s.u, points, brake=verdict.brake)
         fault = "+".join(f for f in (verdict.fault, "sequencer_fail" if seq_fail else "") if f)
+        rec = self._record(pose, raw, u_h, d, s, g, fault)
+        self.state = g.out.state
+        self.k += 1
+        self.t = self.k * self.T
+        return rec
 
-        rec = StepRecord(
+    def _record(self, pose: np.ndarray, raw: HumanInput, u_h: np.ndarray, d: Any, s: Any,
+                g: GuardOutput, fault: str) -> StepRecord:
+        """The record of step k: what flowed through it (see :class:`StepRecord`)."""
+        u, out = g.u, g.out
+        return StepRecord(
             k=self.k, t=self.t, x=pose[0], y=pose[1], theta=float(wrap_angle(float(pose[2]))),
             jv=raw.v_axis, jw=raw.omega_axis,
             uh_x=u_h[0], uh_y=u_h[1], uh_theta=u_h[2],
@@ -310,12 +289,8 @@ class Loop:
             solver_status=s.status, solve_us=s.solve_us,
             clearance=self._clearance(),
             fault=fault,
-            protective=refused,
+            protective=g.refused,
         )
-        self.state = out.state
-        self.k += 1
-        self.t = self.k * self.T
-        return rec
 
     def _clearance(self) -> float:
         """Footprint-to-obstacle distance at X(k) in [m], computed once per step k."""
@@ -388,6 +363,6 @@ class Loop:
             backend=sc.sequencer.backend, horizon=sc.sequencer.horizon,
             final_state=self.state, fault=self.fault,
             inputs=list(self.inputs[: len(records)]),
-            protective_stops=(None if self.protective is None
+            protective_stops=(None if self.guard.protective is None
                               else sum(r.protective for r in records)),
         )

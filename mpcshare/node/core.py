@@ -54,8 +54,8 @@ from mpcshare.human import HumanInput, arc_increment, joystick_to_command
 from mpcshare.loop import MODES, StepRecord
 from mpcshare.node.params import NodeParams
 from mpcshare.safety.faults import FaultInjector
-from mpcshare.safety.protective import SAMPLE_SUBSTEPS, ProtectiveField
-from mpcshare.safety.supervisor import SafetySupervisor, limit_increment
+from mpcshare.safety.guard import SafetyGuard
+from mpcshare.safety.supervisor import SafetySupervisor
 from mpcshare.scenario import Scenario
 from mpcshare.sequencer import Sequencer
 from mpcshare.world.scan import LaserScan
@@ -146,10 +146,8 @@ class SharedControlNode:
         self.execution = ExecutionLayer(sc.platform, sc.controller)
         self.injector = FaultInjector(sc.faults, self.T)
         self.supervisor = SafetySupervisor(sc.safety, self.T)
-        self.protective: ProtectiveField | None = None
-        if sc.safety.protective_stop:
-            self.protective = ProtectiveField.for_platform(
-                sc.platform, self.T, sc.safety.protective_margin, sc.safety.protective_memory)
+        self.guard = SafetyGuard(sc.safety, sc.platform, self.T, self.execution,
+                                 points_for_sequencer=sc.sequencer.clearance is not None)
         p = self.params
         self.laser_offset = (
             float(sc.laser.mount_x if p.laser_x is None else p.laser_x),
@@ -168,8 +166,7 @@ class SharedControlNode:
         self.sequencer.reset()
         self.injector.reset()
         self.supervisor.reset()
-        if self.protective is not None:
-            self.protective.reset()
+        self.guard.reset()
         self._scan: LaserScan | None = None
         self._scan_placed: LaserScan | None = None
         self._joy: HumanInput | None = None
@@ -373,8 +370,7 @@ class SharedControlNode:
         if self.mode == "anm":  # no human at the stick
             raw = HumanInput(t, 0.0, 0.0, True)
         verdict = self.supervisor.check(t, self.injector.human(t, raw), scan)
-        if self.protective is not None:  # what the laser saw, unless the scan was rejected
-            self.protective.observe(pose, scan if verdict.scan is scan else None)
+        self.guard.observe(pose, scan, accepted=verdict.scan is scan)
         inp, scan = verdict.inp, verdict.scan
 
         # Human signal U_h(k): the joystick's (v, omega) along the exact arc over T.
@@ -386,34 +382,13 @@ class SharedControlNode:
 
         # Sequencer: U(k) = U_h(k) + U_a(0) tracking X_m.
         seq_fail = "injected_failure" if self.injector.sequencer_fails(t) else None
-        limit = sc.safety.speed_limit_near_obstacles
-        points = (scan.hit_points()
-                  if sc.sequencer.clearance is not None or limit is not None else None)
-        s = self.sequencer.step(pose, u_h, d.u_m, fail=seq_fail,
-                                obstacle_points=points if sc.sequencer.clearance is not None
-                                else None)
-        u = s.u
-        if limit is not None:
-            u = limit_increment(u, pose, points, sc.safety, self.T,
-                                speed=state.v, a_max=sc.platform.a_max)
+        points = self.guard.obstacle_points(scan)
+        s = self.sequencer.step(pose, u_h, d.u_m, fail=seq_fail, obstacle_points=(
+            points if self.guard.points_for_sequencer else None))
 
-        # Execution: predicted from the odometry's state; a brake is the zero twist.
-        refused = False
-        if verdict.brake:
-            out = self.execution.brake(state, self.T)
-        elif self.protective is None:
-            out = self.execution.step(state, pose + u, self.T)
-        else:
-            traj: list[tuple[float, float, float, float, float]] = []
-            out = self.execution.step(state, pose + u, self.T, traj)
-            every = SAMPLE_SUBSTEPS
-            period = np.array([r[:3] for r in traj[every - 1::every]],
-                              dtype=float).reshape(-1, 3)
-            path = np.concatenate([period, out.state.pose[None, :],
-                                   self.execution.braking_path(out.state, self.T, every)])
-            if not self.protective.allows(pose, path):
-                refused = True
-                out = self.execution.brake(state, self.T)
+        # Guard and execution: predicted from the odometry's state; a brake is the zero twist.
+        g = self.guard.execute(state, s.u, points, brake=verdict.brake)
+        u, out, refused = g.u, g.out, g.refused
         fault = "+".join(f for f in (verdict.fault, "sequencer_fail" if seq_fail else "") if f)
 
         self.record = StepRecord(
