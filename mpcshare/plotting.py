@@ -733,3 +733,41 @@ def plot_building_trials(grid: Any, groups: Sequence[tuple[str, Sequence[dict[st
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
+
+
+def plot_laser_comparison(stats: dict[str, dict[str, Any]]) -> Figure:
+    """Real scanners against the simulated LMS200: the fractions of odd readings, the noise.
+
+    Parameters
+    ----------
+    stats : dict
+        Label -> :func:`mpcshare.world.scanstats.scan_statistics` of a recording.
+    """
+    labels = list(stats)
+    keys = [("no_return_fraction", "no-return"), ("nan_fraction", "NaN"),
+            ("dropout_fraction", "dropout"), ("mixed_pixel_fraction", "mixed pixel")]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(13.0, 5.0), layout="constrained")
+    y = np.arange(len(labels))
+    h = 0.8 / len(keys)
+    for i, (k, name) in enumerate(keys):
+        v = [100 * stats[lb][k] if stats[lb][k] > 0 else np.nan for lb in labels]  # 0: none
+        a1.barh(y + (i - 1.5) * h, v, h, label=name)
+    a1.set_xscale("log")
+    a1.set_xlim(1e-4, 150.0)
+    a1.set_yticks(y, labels, fontsize=7)
+    a1.invert_yaxis()
+    a1.set_xlabel("share of beams (mixed pixels: of returns) [%], log scale; no bar: none")
+    a1.legend(fontsize=7)
+    a1.set_title("odd readings", fontsize=9)
+    noise = [1000 * stats[lb]["static_noise_m"] for lb in labels]
+    a2.barh(y, [n if n == n else 0.0 for n in noise], 0.6, color="0.4")
+    for yi, n in zip(y, noise, strict=True):
+        a2.text(0.2, yi, "no static scans" if n != n else f"{n:.2f} mm", va="center",
+                fontsize=7, color="k" if n != n else "w")
+    a2.axvline(5.0, color="tab:red", ls="--", lw=1, label="simulator's noise_std (5 mm)")
+    a2.set_yticks(y, [""] * len(labels))
+    a2.invert_yaxis()
+    a2.set_xlabel("range noise on static scenes (robust std) [mm]")
+    a2.legend(fontsize=7)
+    a2.set_title("noise", fontsize=9)
+    return fig
