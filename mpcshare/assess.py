@@ -30,6 +30,7 @@ import numpy as np
 
 from mpcshare.deliberative.mediator import NO_MOTION
 from mpcshare.human import HumanInput, arc_increment, joystick_to_command
+from mpcshare.safety.supervisor import limit_increment
 from mpcshare.world._geometry import point_segment_dist2, points_in_polygon, polygon_edges
 from mpcshare.world.recordings import Recording
 
@@ -126,13 +127,22 @@ def recorded_commands(rec: Recording, platform: Any) -> tuple[np.ndarray, str]:
     :func:`~mpcshare.human.joystick_to_command`; none: the motion to the next pose (the
     last scan keeps the one before it).
     """
-    n = len(rec)
     if rec.commands is not None and rec.command_kind == "twist":
         return np.asarray(rec.commands, dtype=float), f"twist {rec.topics.get('cmd', '')}"
     if rec.commands is not None and rec.command_kind == "joy":
         out = np.array([joystick_to_command(HumanInput(0.0, float(a), float(b), True), platform)
                         for a, b in rec.commands]).reshape(-1, 2)
         return out, f"joy {rec.topics.get('cmd', '')}"
+    return motion_between_poses(rec), "motion between poses"
+
+
+def motion_between_poses(rec: Recording) -> np.ndarray:
+    """(n, 2) (v [m/s], omega [rad/s]) from each scan's pose to the next (the last repeats).
+
+    v = chord / (dt sinc(dtheta / 2)), signed by the chord's side of the heading; omega =
+    dtheta / dt; 0 where dt is not positive.
+    """
+    n = len(rec)
     out = np.zeros((n, 2))
     t = rec.times
     p = rec.poses
@@ -149,7 +159,7 @@ def recorded_commands(rec: Recording, platform: Any) -> tuple[np.ndarray, str]:
         out[k] = (math.copysign(chord / (dt * sinc), forward), dth / dt)
     if n > 1:
         out[-1] = out[-2]
-    return out, "motion between poses"
+    return out
 
 
 def assess(
@@ -183,6 +193,11 @@ def assess(
     delib, seq, plant = loop.deliberative, loop.sequencer, loop.execution.plant
     mode = loop.mode
     cmds, source = recorded_commands(rec, sc.platform)
+    # The platform's own motion (v, omega) over the interval before each scan: the state
+    # the predictive scheme and the speed limit near obstacles read.
+    motion = motion_between_poses(rec)
+    state = np.vstack([np.zeros((1, 2)), motion[:-1]]) if len(rec) else np.zeros((0, 2))
+    limit = sc.safety.speed_limit_near_obstacles
     goal = np.asarray(rec.poses[-1], dtype=float)
     lookahead = float(sc.mediator.lookahead)
     want_points = sc.sequencer.clearance is not None
@@ -194,8 +209,15 @@ def assess(
         u_h = arc_increment(pose[2], v_h, w_h, T)
         d = delib.step(scan, pose, u_h, goal, mode=mode)
         points = scan.hit_points()
-        s = seq.step(pose, u_h, d.u_m, obstacle_points=points if want_points else None)
+        if loop.predictive is not None:  # the predictive scheme's mediator and sequencer
+            d, s = loop.predictive.step(d, pose, (float(state[k, 0]), float(state[k, 1])),
+                                        (v_h, w_h), u_h, scan, None)
+        else:
+            s = seq.step(pose, u_h, d.u_m, obstacle_points=points if want_points else None)
         u = s.u
+        if limit is not None:
+            u = limit_increment(u, pose, points, sc.safety, T, speed=float(state[k, 0]),
+                                a_max=sc.platform.a_max)
         clear = footprint_clearance(plant.footprint(pose), points)
         step_h = math.hypot(u_h[0], u_h[1])
         moving = step_h >= NO_MOTION

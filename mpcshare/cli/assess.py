@@ -8,7 +8,8 @@ from typing import Any
 
 #: The scenario whose layers' parameters an assessment uses by default (its world is not).
 DEFAULT_SCENARIO = "paper-doorway"
-SCHEMES = ("paper",)
+#: The schemes: the paper's, and issue 14's predictive mediator and sequencer (opt-in).
+SCHEMES = ("paper", "predictive")
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
@@ -20,7 +21,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     sp.add_argument("--scan", default=None, help="scan topic (or CARMEN message)")
     sp.add_argument("--odom", default=None, help="odometry topic, or /tf")
     sp.add_argument("--cmd", default=None, help="command topic (Twist, TwistStamped or Joy)")
-    sp.add_argument("--scheme", default="paper", help="shared-control scheme (paper)")
+    sp.add_argument("--scheme", default="paper",
+                    help=f"shared-control scheme: {', '.join(SCHEMES)}")
     sp.add_argument("--scenario", default=DEFAULT_SCENARIO,
                     help="scenario whose platform and layer parameters are used "
                          f"(default {DEFAULT_SCENARIO}; its obstacles are not)")
@@ -43,6 +45,7 @@ def handle(args: argparse.Namespace) -> int:
     import io
     import json
     import math
+    from dataclasses import replace
     from pathlib import Path
 
     from tqdm import tqdm
@@ -50,7 +53,9 @@ def handle(args: argparse.Namespace) -> int:
     from mpcshare.assess import ASSESS_COLUMNS, assess, summarize_assessment, trace_rows
     from mpcshare.atomic import OutputError, atomic_write_files
     from mpcshare.errors import InputError
+    from mpcshare.loop import Loop
     from mpcshare.runspec import RunSpec
+    from mpcshare.scenario import Scenario
     from mpcshare.world.recordings import DEFAULT_PERIOD, read_recording
 
     if args.scheme not in SCHEMES:
@@ -59,8 +64,14 @@ def handle(args: argparse.Namespace) -> int:
     period = DEFAULT_PERIOD if args.period is None else args.period
     if not (math.isfinite(period) and period > 0):
         raise InputError("argument", "--period", f"must be > 0 [s], got {period}")
-    loop = RunSpec(args.scenario, mode=args.mode, seed=0, overrides=tuple(args.overrides),
-                   backend=args.backend, horizon=args.horizon).make_loop()
+    spec = RunSpec(args.scenario, mode=args.mode, seed=0, overrides=tuple(args.overrides),
+                   backend=args.backend, horizon=args.horizon)
+    if "scheme" in Scenario.model_fields:  # the scenario's scheme key decides the layers
+        loop = replace(spec, scheme=args.scheme).make_loop()
+    elif args.scheme == "predictive":  # until then: the loop's predictive flag
+        loop = Loop(spec.load(), mode=args.mode, seed=0, predictive=True)
+    else:
+        loop = spec.make_loop()
     rec = read_recording(args.recording, scan=args.scan, odom=args.odom, cmd=args.cmd,
                          period=period)
     with tqdm(total=len(rec), unit="scan", desc="assess", disable=not sys.stderr.isatty(),

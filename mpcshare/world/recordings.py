@@ -31,8 +31,9 @@ logger_timestamp``). Other messages (``PARAM``, ``SYNC``, ``NEFF``, ``TRUEPOS``,
 skipped, except ``PARAM robot_frontlaser_offset`` (the scanner's forward mount). ``NaN``
 readings stay NaN; a reading at or above ``range_max`` (ROBOTLASER1's maximum range, or for
 FLASER the log's largest reading when it recurs: the scanner's no-return code, e.g. a SICK
-LMS's 81.83 m) is a no-return, ``+inf``. Zero or missing time stamps: the logger's stamp,
-else scan k at ``k * period``.
+LMS's 81.83 m) is a no-return, ``+inf``; without such a code, ``range_max`` is the log's
+largest reading. Zero or missing time stamps: the logger's stamp, else scan k at
+``k * period``.
 
 Bad input raises :class:`~mpcshare.errors.InputError` naming the file and what is there.
 """
@@ -624,6 +625,9 @@ def read_carmen(path: str | Path, message: str | None = None,
 
     # No-return code of an old-format laser: the log's largest reading when it recurs.
     code = math.inf
+    fin_all = np.concatenate([r["ranges"] for r in rows])
+    fin_all = fin_all[np.isfinite(fin_all)]
+    top_reading = float(fin_all.max()) if fin_all.size and fin_all.max() > 0 else 1.0
     if message in _LASER_OLD:
         allr = np.concatenate([r["ranges"] for r in rows])
         fin = allr[np.isfinite(allr)]
@@ -666,9 +670,8 @@ def read_carmen(path: str | Path, message: str | None = None,
         with np.errstate(invalid="ignore"):
             rr[rr >= rmax - 1e-9] = np.inf
             rr[rr < 0] = np.nan
-        if not math.isfinite(rmax):  # no no-return code: the largest reading seen
-            fin = rr[np.isfinite(rr)]
-            rmax = float(fin.max()) if fin.size else 1.0
+        if not math.isfinite(rmax):  # no no-return code: the log's largest reading
+            rmax = top_reading
         amin, inc = r["angle_min"], r["angle_increment"]
         scans.append(LaserScan(
             angle_min=amin, angle_max=amin + (len(rr) - 1) * inc, angle_increment=inc,

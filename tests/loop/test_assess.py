@@ -158,3 +158,16 @@ def test_assess_bad_arguments_are_one_error_line(tmp_path, capsys, run, argv, ma
     err = capsys.readouterr().err
     assert err.startswith("error: ") and match in err and err.count("\n") == 1
     assert not (out / "summary.json").exists()
+
+
+def test_assess_runs_the_predictive_scheme_too(tmp_path, run):
+    _, records, recording = run
+    bag = tmp_path / "r.bag"
+    n = 30
+    write_bag(bag, recording.scans[:n], recording.poses[:n], recording.commands[:n])
+    out = tmp_path / "out"
+    assert main(["assess", str(bag), "--out", str(out), "--scheme", "predictive",
+                 "--scenario", SCENARIO, "--no-figure"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["scheme"] == "predictive" and summary["scans"] == n
+    assert not (out / "assess.png").exists()
