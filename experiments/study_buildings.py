@@ -59,11 +59,20 @@ WORKERS = 2
 
 
 def schemes() -> list[str]:
-    """The schemes that exist: the registry's names when there is one, else the paper's."""
+    """The schemes that exist: the registry's names, else those the loop offers.
+
+    Without a registry: the paper's, and the predictive one when ``make_loop`` takes
+    ``predictive``.
+    """
     try:
         from mpcshare.schemes import scheme_names  # issue 14's registry, when it lands
     except ImportError:
-        return ["paper"]
+        import inspect
+
+        from mpcshare.loop import make_loop
+
+        has = "predictive" in inspect.signature(make_loop).parameters
+        return ["paper", "predictive"] if has else ["paper"]
     return list(scheme_names())
 
 
@@ -92,7 +101,9 @@ def jobs_for(name: str, map_yaml: Path, n: int) -> tuple[list[dict[str, Any]], l
                            human=HUMAN)
         for scheme in schemes():
             d = dict(doc, scheme=scheme) if has_scheme else doc
+            pred = {} if has_scheme else {"predictive": scheme == "predictive"}
             jobs.append({"doc": d, "mode": "collaborative", "seed": i, "building": name,
+                         **pred,
                          "pair": i, "group": f"{scheme} scheme", "route": route,
                          "route_m": route_length(start, route)})
         jobs.append({"doc": doc, "mode": "human", "seed": i, "building": name, "pair": i,

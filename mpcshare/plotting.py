@@ -703,7 +703,9 @@ def plot_building_trials(grid: Any, groups: Sequence[tuple[str, Sequence[dict[st
         get an orange ring.
     """
     n = max(len(groups), 1)
-    fig, axes = plt.subplots(1, n, figsize=(6.2 * n, 6.0), layout="constrained", squeeze=False)
+    aspect = grid.height / max(grid.width, 1)
+    fig, axes = plt.subplots(1, n, figsize=(6.2 * n, 1.0 + 6.2 * min(max(aspect, 0.3), 1.6)),
+                             layout="constrained", squeeze=False)
     px = np.where(grid.occupied, 0.0, np.where(grid.free, 1.0, 0.8))
     c = grid.corners()
     extent = (c[:, 0].min(), c[:, 0].max(), c[:, 1].min(), c[:, 1].max())

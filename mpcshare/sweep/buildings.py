@@ -100,7 +100,10 @@ def trial_outcome(res: Any) -> dict[str, Any]:
 
 
 def run_building_trial(job: dict[str, Any]) -> dict[str, Any]:
-    """Run one trial: ``job`` holds ``doc`` (a scenario document), ``mode``, ``seed``.
+    """Run one trial of a job: a scenario document, a mode, a seed.
+
+    ``job`` holds ``doc``, ``mode``, ``seed`` and optionally ``predictive`` (the loop's
+    predictive mediator and sequencer).
 
     Returns the outcome, the job's labels (every key but ``doc``) and the path
     (``xy``, every 5th pose) for figures.
@@ -109,8 +112,13 @@ def run_building_trial(job: dict[str, Any]) -> dict[str, Any]:
     from mpcshare.scenario import scenario_from_dict
 
     sc = scenario_from_dict(job["doc"], job.get("source", "<building>"))
-    res = RunSpec(sc, mode=job.get("mode", "collaborative"),
-                  seed=int(job.get("seed", 0))).make_loop().run()
+    spec = RunSpec(sc, mode=job.get("mode", "collaborative"), seed=int(job.get("seed", 0)))
+    if job.get("predictive"):  # until a scheme key exists: the loop's predictive flag
+        from mpcshare.loop import Loop
+
+        res = Loop(spec.load(), mode=spec.mode, seed=spec.seed, predictive=True).run()
+    else:
+        res = spec.make_loop().run()
     out = trial_outcome(res)
     xy = np.array([[r.x, r.y] for r in res.records] + [res.final_pose[:2].tolist()])
     out["xy"] = xy[::5].tolist() + [xy[-1].tolist()]
