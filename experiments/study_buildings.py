@@ -61,17 +61,17 @@ WORKERS = 2
 def schemes() -> list[str]:
     """The schemes that exist: the registry's names, else those the loop offers.
 
-    Without a registry: the paper's, and the predictive one when ``make_loop`` takes
-    ``predictive``.
+    Without a registry: the paper's, and the predictive one when the
+    :class:`~mpcshare.loop.Loop` takes ``predictive``.
     """
     try:
         from mpcshare.schemes import scheme_names  # issue 14's registry, when it lands
     except ImportError:
         import inspect
 
-        from mpcshare.loop import make_loop
+        from mpcshare.loop import Loop
 
-        has = "predictive" in inspect.signature(make_loop).parameters
+        has = "predictive" in inspect.signature(Loop).parameters
         return ["paper", "predictive"] if has else ["paper"]
     return list(scheme_names())
 

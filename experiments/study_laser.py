@@ -25,7 +25,7 @@ import numpy as np
 
 from mpcshare import plotting
 from mpcshare.atomic import atomic_write_text
-from mpcshare.loop import make_loop
+from mpcshare.runspec import RunSpec
 from mpcshare.scenario import load_scenario
 from mpcshare.sweep.study import md_table
 from mpcshare.world.recordings import Recording, read_recording
@@ -51,11 +51,14 @@ def simulated(seed: int = 0, still_steps: int = 40) -> Recording:
     At the start the doorway's wall is 2 m ahead, in view: the still scans measure noise.
     """
     sc = load_scenario("paper-doorway")
-    loop = make_loop(sc, seed=seed)
+    loop = RunSpec(sc, seed=seed).make_loop()
     scans, poses = [], []
-    for rec in loop.iterate():
+
+    def sensed(rec: Any) -> None:
         scans.append(loop.last_scan)
         poses.append([rec.x, rec.y, rec.theta])
+
+    loop.run(on_step=sensed)
     rng = np.random.default_rng(seed)
     pose = np.asarray(sc.start, dtype=float)
     for k in range(still_steps):  # standing still: the noise alone changes the ranges
