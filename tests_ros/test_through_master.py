@@ -24,7 +24,7 @@ from sensor_msgs.msg import Joy
 from sensor_msgs.msg import LaserScan as LaserScanMsg
 from std_msgs.msg import String
 
-from mpcshare.loop import make_loop
+from mpcshare.loop import Loop
 from mpcshare.node import SimulatedRobot
 from mpcshare.scenario import load_scenario
 
@@ -102,7 +102,7 @@ def test_paper_doorway_through_ros_reaches_the_goal_on_the_path_of_mpcshare_run(
         master.stop(node)
         master.set_param("/use_sim_time", False)
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
-    ref = make_loop(load_scenario("paper-doorway")).run()
+    ref = Loop(load_scenario("paper-doorway")).run()
     assert summary["termination"] == ref.termination == "goal"
     assert summary["missed"] == 0
     rows = list(csv.DictReader(open(tmp_path / "out" / "trajectory.csv")))

@@ -13,7 +13,8 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-SECTIONS = ("world", "execution", "human", "deliberative", "sequencer", "loop", "predictive")
+SECTIONS = ("world", "execution", "human", "deliberative", "sequencer", "loop", "predictive",
+            "node", "ros")
 
 
 def measure(fn: Callable[[], Any], repeat: int, warmup: int = 20) -> tuple[float, float]:

@@ -248,3 +248,22 @@ def test_the_core_imports_no_transport():
             for m in names:
                 assert m.split(".")[0] not in ("rospy", "rclpy", "mpcshare.ros"), (f, m)
                 assert not m.startswith(("mpcshare.ros", "sensor_msgs", "geometry_msgs"))
+
+
+def test_the_bench_replays_recorded_messages_to_the_same_commands(doorway):
+    """`mpcshare bench --only node` replays one run's messages to a reset node: valid only
+    if the replay gives the recorded run's commands again."""
+    from mpcshare.bench.node import _recorded
+
+    msgs = _recorded(doorway)
+    node = SharedControlNode(doorway)
+    first = []
+    for s in msgs:
+        feed(node, s)
+        first.append(node.tick(s.t))
+    node.reset()
+    again = []
+    for s in msgs:
+        feed(node, s)
+        again.append(node.tick(s.t))
+    assert first == again and len(first) > 100
