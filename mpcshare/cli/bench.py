@@ -15,8 +15,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     sp.add_argument("--quick", action="store_true")
     sp.add_argument("--json", default=None, metavar="FILE")
     sp.add_argument("--only", action="append", default=None,
-                    help="sections: world, execution, human, deliberative, sequencer, loop, node, "
-                         "ros (needs ROS 1)")
+                    help="sections: world, execution, human, deliberative, sequencer, loop, "
+                         "predictive, node, ros (needs ROS 1)")
     return sp
 
 
