@@ -33,7 +33,7 @@ import numpy as np
 from mpcshare.errors import InputError
 from mpcshare.node import SharedControlNode
 from mpcshare.ros.params import RosNodeConfig, config_from_params
-from mpcshare.scenario import load_scenario
+from mpcshare.runspec import RunSpec
 from mpcshare.world.scan import LaserScan
 
 __all__ = ["RosSharedControl", "main_node", "yaw_of"]
@@ -63,7 +63,7 @@ class RosSharedControl:
         self.rospy = rospy
         self.cfg = cfg
         self.Twist, self.String = Twist, String
-        sc = load_scenario(cfg.scenario, cfg.overrides)
+        sc = RunSpec(cfg.scenario, mode=cfg.mode, overrides=cfg.overrides).load()
         self.T = sc.sim.T
         self.core = SharedControlNode(sc, cfg.mode, cfg.node, t0=0.0)
         self.lock = threading.Lock()

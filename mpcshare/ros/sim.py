@@ -31,7 +31,7 @@ from typing import Any
 
 from mpcshare.node import SimulatedRobot
 from mpcshare.ros.node import import_rospy
-from mpcshare.scenario import load_scenario
+from mpcshare.runspec import RunSpec
 
 __all__ = ["main_sim"]
 
@@ -62,7 +62,7 @@ def main_sim(scenario: str, overrides: tuple[str, ...], seed: int = 0, wait: flo
              rate: float | None = None, out: str | None = None,
              connect_timeout: float = 60.0, scan_topic: str = "scan") -> int:
     """Run one scenario's robot on ROS until the run ends; returns the exit code."""
-    sc = load_scenario(scenario, overrides)
+    sc = RunSpec(scenario, seed=seed, overrides=overrides).load()
     rospy = import_rospy()
     from geometry_msgs.msg import Twist
     from nav_msgs.msg import Odometry
