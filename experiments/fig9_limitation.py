@@ -25,10 +25,10 @@ from typing import Any
 import numpy as np
 
 from mpcshare import plotting
+from mpcshare.analysis import outcome_rate, wilson_interval
 from mpcshare.markdown import dict_table
 from mpcshare.runner import describe, run_trial, simulate
 from mpcshare.runspec import RunSpec
-from mpcshare.sweep.study import wilson_interval
 
 SCENARIO = "paper-limitation"
 
@@ -126,11 +126,6 @@ def _count(summaries: Sequence[dict[str, Any]]) -> str:
     return ", ".join(f"{v} {k}" for k, v in sorted(c.items(), key=lambda kv: -kv[1]))
 
 
-def _rate(k: int, n: int) -> str:
-    lo, hi = wilson_interval(k, n)
-    return f"{k}/{n} = {k / n:.2f} [{lo:.2f}, {hi:.2f}]"
-
-
 def mc_table(draws: list[dict[str, float]], mc: dict[tuple[int, str], dict[str, Any]]
              ) -> list[dict[str, Any]]:
     """Success (goal) rates of both schemes, all draws and by halves of each range."""
@@ -151,7 +146,7 @@ def mc_table(draws: list[dict[str, float]], mc: dict[tuple[int, str], dict[str, 
             ss = [mc[(i, scheme)] for i in idx]
             k = sum(s["termination"] == "goal" for s in ss)
             label = "paper's scheme" if scheme == "paper" else "ours"
-            row[f"{label}: reached E [95% Wilson]"] = _rate(k, len(idx))
+            row[f"{label}: reached E [95% Wilson]"] = outcome_rate(k, len(idx)).text()
             row[f"{label}: falls / collisions"] = (
                 f"{sum(s['termination'] == 'fall' for s in ss)} / "
                 f"{sum(s['termination'] == 'collision' for s in ss)}")
@@ -255,7 +250,8 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
          "holds": all(s["termination"] == "fall" for s in passive)},
         {"claim": f"Monte Carlo ({n_mc} draws of the ditch's offset and the person's "
                   "steering): ours reaches E more often than the paper's scheme",
-         "measured": f"paper's scheme {_rate(k_paper, n_mc)}, ours {_rate(k_ours, n_mc)}",
+         "measured": f"paper's scheme {outcome_rate(k_paper, n_mc).text()}, "
+                     f"ours {outcome_rate(k_ours, n_mc).text()}",
          "holds": lo_o > hi_p},
     ]
     text = [

@@ -18,8 +18,6 @@ which needs the trace. It runs on a local process pool (fork start), into
 from __future__ import annotations
 
 import sys
-import tempfile
-import time
 from collections import defaultdict
 from collections.abc import Iterable
 from dataclasses import replace
@@ -29,16 +27,16 @@ from typing import Any
 import numpy as np
 
 from mpcshare import plotting
+from mpcshare.analysis import disagreement, outcome_rate
 from mpcshare.atomic import atomic_write_text
 from mpcshare.runner import simulate
 from mpcshare.runspec import RunSpec
 from mpcshare.sweep import Sweep, load_spec
 from mpcshare.sweep.study import (
+    Study,
     md_table,
-    run_study_sweep,
     store_timing,
     timing_text,
-    wilson_interval,
 )
 
 NAME = "arbitration"
@@ -54,36 +52,18 @@ SCENARIO_LOOKAHEAD = 1.0
 def arbitration_trial(spec: RunSpec) -> dict[str, Any]:
     """One trial: ``summary.json`` plus the disagreement between U and U_h.
 
-    Returns
-    -------
-    dict
-        The summary, plus ``disagreement_mm``: mean over the steps of the position part of
-        |U(k) - U_h(k)| in [mm per step]; ``disagreement_mrad``: mean |U_theta - U_h,theta|
-        in [mrad per step]; ``disagreement_corr_mm``: the position part's mean over the
-        correction-phase steps only (None if there is none); ``step_mm``: mean |U_h|
-        position part, for scale.
+    :func:`mpcshare.analysis.disagreement`: ``disagreement_mm``, ``disagreement_mrad``,
+    ``disagreement_corr_mm`` and ``step_mm``.
     """
     res, summary = simulate(spec)
-    col = res.column
-    du = np.hypot(col("u_x") - col("uh_x"), col("u_y") - col("uh_y"))
-    dth = np.abs(col("u_theta") - col("uh_theta"))
-    corr = col("phase") == "correction"
-    n = len(du)
-    return {
-        **summary,
-        "disagreement_mm": 1e3 * float(du.mean()) if n else 0.0,
-        "disagreement_mrad": 1e3 * float(dth.mean()) if n else 0.0,
-        "disagreement_corr_mm": 1e3 * float(du[corr].mean()) if corr.any() else None,
-        "step_mm": 1e3 * float(np.hypot(col("uh_x"), col("uh_y")).mean()) if n else 0.0,
-    }
+    return {**summary, **disagreement(res)}
 
 
 def cell_stats(rows: Iterable[dict[str, Any]]) -> dict[str, Any]:
     """Outcomes, alpha and disagreement of one cell's trial rows."""
     rows = list(rows)
-    n = len(rows)
-    k = sum(int(r["reached_goal"]) for r in rows)
-    lo, hi = wilson_interval(k, n)
+    goal = outcome_rate(rows)
+    n, k, lo, hi = goal.n, goal.k, goal.lo, goal.hi
     hits: dict[str, int] = defaultdict(int)
     for r in rows:
         if r["termination"] == "collision":
@@ -126,19 +106,16 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
         ``cells`` (C x P0 x look-ahead), ``lookahead`` (look-ahead x mode), ``markdown``,
         ``figures`` and ``reports``.
     """
-    t0 = time.perf_counter()
-    out = Path(out_dir) / "studies"
-    out.mkdir(parents=True, exist_ok=True)
+    study = Study(NAME, out_dir, quick, runs=RUNS, workers=WORKERS)
+    out = study.folder
     grid_sweep, look_sweep = load_spec(SPEC), load_spec(SPEC_LOOKAHEAD)
-    workers = 1 if quick else WORKERS
     if quick:
         grid_sweep = _quick(grid_sweep, {"mediator.C": (0.5,), "mediator.P0": (0.4, 0.6),
                                          "human.lookahead": (1.0,)}, 1)
         look_sweep = _quick(look_sweep, {"human.lookahead": (0.5, 1.0)}, 1)
-    with tempfile.TemporaryDirectory() as tmp:
-        store = Path(tmp if quick else RUNS) / f"{NAME}.sqlite"
-        rows, rep = run_study_sweep(grid_sweep, store, arbitration_trial, workers)
-        look_rows, look_rep = run_study_sweep(look_sweep, store, arbitration_trial, workers)
+    with study:
+        rows, rep = study.run(grid_sweep, arbitration_trial)
+        look_rows, look_rep = study.run(look_sweep, arbitration_trial)
 
     groups: dict[tuple, list] = defaultdict(list)
     for r in rows:
@@ -171,7 +148,7 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     png2 = out / f"{NAME}_lookahead.png"
     plotting.save_figure(fig, png2)
 
-    elapsed = time.perf_counter() - t0
+    elapsed = study.elapsed()
     md = out / f"{NAME}.md"
     (s1, w1), (s2, w2) = store_timing(rows), store_timing(look_rows)
     atomic_write_text(md, fragment(grid_sweep, look_sweep, cells, look, (rep, look_rep),

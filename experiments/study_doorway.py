@@ -21,8 +21,6 @@ from __future__ import annotations
 import json
 import math
 import sys
-import tempfile
-import time
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
 from dataclasses import replace
@@ -32,16 +30,16 @@ from typing import Any
 import numpy as np
 
 from mpcshare import plotting
+from mpcshare.analysis import door_pass_time, outcome_rate
 from mpcshare.atomic import atomic_write_text
 from mpcshare.runner import simulate
 from mpcshare.runspec import RunSpec
 from mpcshare.sweep import Sweep, load_spec
 from mpcshare.sweep.study import (
+    Study,
     md_table,
-    run_study_sweep,
     store_timing,
     timing_text,
-    wilson_interval,
 )
 
 NAME = "doorway"
@@ -57,20 +55,11 @@ MODES = ("human", "anm", "collaborative")
 def door_trial(spec: RunSpec) -> dict[str, Any]:
     """One trial: ``summary.json`` plus the time to pass the door.
 
-    Returns
-    -------
-    dict
-        The run's summary, plus ``pass_time_s``: the first time [s] at which the platform's
-        centre is on the far side of the door's line (None if it never is), and
-        ``crossed_door`` (bool).
+    ``pass_time_s``: :func:`mpcshare.analysis.door_pass_time` (None if never), and
+    ``crossed_door`` (bool).
     """
     res, summary = simulate(spec)
-    door = next(o for o in res.scenario.obstacles if o.id == DOOR)
-    x0, y0, phi = door.pose
-    xs = np.append(res.column("x"), res.final_pose[0])
-    ys = np.append(res.column("y"), res.final_pose[1])
-    beyond = np.nonzero((xs - x0) * math.cos(phi) + (ys - y0) * math.sin(phi) >= 0.0)[0]
-    t_pass = float(beyond[0] * res.scenario.sim.T) if beyond.size else None
+    t_pass = door_pass_time(res, DOOR)
     return {**summary, "pass_time_s": t_pass, "crossed_door": t_pass is not None}
 
 
@@ -84,9 +73,8 @@ def start_geometry(start: Sequence[float]) -> tuple[float, float]:
 def cell_stats(rows: Iterable[dict[str, Any]]) -> dict[str, Any]:
     """Success, collisions, clearance and time to pass of one cell's trial rows."""
     rows = list(rows)
-    n = len(rows)
-    k = sum(int(r["reached_goal"]) for r in rows)
-    lo, hi = wilson_interval(k, n)
+    goal = outcome_rate(rows)
+    n, k, lo, hi = goal.n, goal.k, goal.lo, goal.hi
     clear = np.array([r["min_clearance_m"] for r in rows if r["min_clearance_m"] is not None])
     t_pass = [r["pass_time_s"] for r in rows if r["reached_goal"] and r["pass_time_s"] is not None]
     other = defaultdict(int)
@@ -132,18 +120,13 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
         ``cells`` (one dict per width x offset x heading x mode), ``pooled`` (per width x
         mode), ``markdown`` and ``figure`` (the paths written), ``report`` (the sweep's).
     """
-    t0 = time.perf_counter()
-    out = Path(out_dir) / "studies"
-    out.mkdir(parents=True, exist_ok=True)
+    study = Study(NAME, out_dir, quick, runs=RUNS, workers=WORKERS)
+    out = study.folder
     sweep = load_spec(SPEC)
-    with tempfile.TemporaryDirectory() as tmp:
-        if quick:
-            sweep = _quick(sweep)
-            rows, rep = run_study_sweep(sweep, Path(tmp) / f"{NAME}.sqlite", door_trial, 1)
-            workers = 1
-        else:
-            workers = WORKERS
-            rows, rep = run_study_sweep(sweep, RUNS / f"{NAME}.sqlite", door_trial, workers)
+    if quick:
+        sweep = _quick(sweep)
+    with study:
+        rows, rep = study.run(sweep, door_trial)
 
     groups: dict[tuple, list] = defaultdict(list)
     pooled_groups: dict[tuple, list] = defaultdict(list)
@@ -167,7 +150,7 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     png = out / f"{NAME}.png"
     plotting.save_figure(fig, png)
 
-    elapsed = time.perf_counter() - t0
+    elapsed = study.elapsed()
     md = out / f"{NAME}.md"
     by_seed: dict[int, int] = defaultdict(int)
     for r in rows:

@@ -26,10 +26,7 @@ trace), on a local process pool (fork start), into ``runs/faults.sqlite`` (resum
 from __future__ import annotations
 
 import json
-import math
 import sys
-import tempfile
-import time
 from collections import defaultdict
 from collections.abc import Iterable
 from dataclasses import replace
@@ -39,14 +36,15 @@ from typing import Any
 import numpy as np
 
 from mpcshare import plotting
-from mpcshare._angles import wrap_angle
+from mpcshare.analysis import stop_after_fault
 from mpcshare.atomic import atomic_write_text
 from mpcshare.runner import simulate
 from mpcshare.runspec import RunSpec
-from mpcshare.safety.faults import FAULT_KINDS, TIME_TOL
+from mpcshare.safety import SafetySupervisor
+from mpcshare.safety.faults import FAULT_KINDS
 from mpcshare.scenario import load_scenario
 from mpcshare.sweep import Sweep, load_spec
-from mpcshare.sweep.study import fmt_value, md_table, run_study_sweep, store_timing, timing_text
+from mpcshare.sweep.study import Study, fmt_value, md_table, store_timing, timing_text
 
 NAME = "faults"
 HERE = Path(__file__).resolve().parent
@@ -56,85 +54,17 @@ WORKERS = 2
 NO_FAULT = "none"
 
 
-def detection_allowance(kind: str, scenario: Any) -> float:
-    """Time in [s] the supervisor takes to see a fault by design (stale inputs only).
-
-    A sample is stale once it is strictly older than the timeout (``joystick_timeout``, or
-    ``scan_timeout_periods * T``), i.e. at the first period after it: 0.3 s for both at the
-    defaults and T = 0.1 s. Every other kind is seen in the step it arrives (0).
-    """
-    T = float(scenario.sim.T)
-    if kind == "joystick_stale":
-        timeout = float(scenario.safety.joystick_timeout)
-    elif kind == "scan_stale":
-        timeout = float(scenario.safety.scan_timeout_periods * T)
-    else:
-        return 0.0
-    return (math.floor(timeout / T + 1e-9) + 1) * T
-
-
 def fault_trial(spec: RunSpec) -> dict[str, Any]:
     """One trial with one injected fault: ``summary.json`` plus the stop it led to.
 
-    A trial without a fault (the baseline) has ``fault_kind`` :data:`NO_FAULT` and None for
-    the rest.
-
-    Returns
-    -------
-    dict
-        The summary, plus ``fault_kind``, ``onset_s``; ``fault_reached`` (the run was still
-        going at the onset); ``v_onset`` [m/s] (the centre's speed over the step before the
-        onset); ``detect_s`` (onset to the first step the supervisor names a fault, None if
-        it never does); and, for a run that ended ``stopped``: ``stop_time_s`` (onset to the
-        first step from which the pose no longer changes by more than ``rest_speed * T``),
-        ``stop_dist_m`` (path of the centre from the onset to rest), ``stop_bound_m``
-        (v^2 / (2 a_max) + v t_h, the speed held) and ``stop_bound_worst_m`` (the stale
-        command accelerating until the fault is seen; see the module docstring); None
-        otherwise.
+    :func:`mpcshare.analysis.stop_after_fault`; a trial without a fault (the baseline) has
+    ``fault_kind`` :data:`NO_FAULT` and None for the rest.
     """
     res, summary = simulate(spec)
-    sc = res.scenario
-    if not sc.faults:  # the baseline: the same seed without a fault
-        return {**summary, "fault_kind": NO_FAULT, "onset_s": None, "fault_reached": False,
-                "v_onset": None, "detect_s": None, "stop_time_s": None, "stop_dist_m": None,
-                "stop_bound_m": None, "stop_bound_worst_m": None}
-    (fault,) = sc.faults
-    T, onset = sc.sim.T, float(fault.start)
-    n = len(res.records)
-    xy = np.vstack([np.column_stack([res.column("x"), res.column("y")]) if n
-                    else np.zeros((0, 2)), res.final_pose[:2]])
-    th = np.append(res.column("theta") if n else np.zeros(0), res.final_pose[2])
-    step = np.hypot(*np.diff(xy, axis=0).T)  # step k: X(k) -> X(k+1)
-    turn = np.abs(wrap_angle(np.diff(th)))
-    k0 = int(math.ceil(onset / T - TIME_TOL))  # the first step at which the fault is active
-    reached = k0 < n
-    v0 = float(step[k0 - 1] / T) if reached and k0 >= 1 else 0.0
-    names = res.column("fault") if n else np.zeros(0, dtype=str)
-    named = [k for k in range(k0, n) if names[k]]
-    out: dict[str, Any] = {
-        "fault_kind": fault.kind, "onset_s": onset, "fault_reached": bool(reached),
-        "v_onset": v0, "detect_s": (named[0] - k0) * T if named else None,
-        "stop_time_s": None, "stop_dist_m": None, "stop_bound_m": None,
-        "stop_bound_worst_m": None,
-    }
-    if reached and summary["termination"] == "stopped":
-        rest = sc.safety.rest_speed * T
-        moving = np.nonzero((step[k0:] > rest) | (turn[k0:] > rest))[0]
-        kr = k0 + (int(moving[-1]) + 1 if moving.size else 0)
-        a_max = sc.platform.a_max
-        t_hold = T + detection_allowance(fault.kind, sc)
-        if detection_allowance(fault.kind, sc) > 0:  # the last command may still accelerate
-            v1 = min(v0 + a_max * t_hold, sc.platform.v_max)
-            worst = v0 * t_hold + 0.5 * a_max * t_hold ** 2 + v1 * v1 / (2 * a_max)
-        else:  # zeroed in the step it arrives: braking from the onset
-            worst = v0 * v0 / (2 * a_max) + v0 * t_hold
-        out.update({
-            "stop_time_s": kr * T - onset,
-            "stop_dist_m": float(step[k0:kr].sum()),
-            "stop_bound_m": v0 * v0 / (2 * a_max) + v0 * t_hold,
-            "stop_bound_worst_m": worst,
-        })
-    return {**summary, **out}
+    stop = stop_after_fault(res)
+    if stop["fault_kind"] is None:  # the baseline: the same seed without a fault
+        stop["fault_kind"] = NO_FAULT
+    return {**summary, **stop}
 
 
 def protective(r: dict[str, Any]) -> str:
@@ -243,20 +173,17 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
         ``groups`` (one per scenario x kind), ``rows`` (every trial), ``markdown``,
         ``figure``, ``reports``.
     """
-    t0 = time.perf_counter()
-    out = Path(out_dir) / "studies"
-    out.mkdir(parents=True, exist_ok=True)
+    study = Study(NAME, out_dir, quick, runs=RUNS, workers=WORKERS)
+    out = study.folder
     sweeps = [load_spec(p) for p in SPECS]
-    workers = 1 if quick else WORKERS
     if quick:
         sweeps = [_quick(sw) for sw in sweeps]
     rows: list[dict[str, Any]] = []
     reports = []
     timings: list[tuple[float, int]] = []
-    with tempfile.TemporaryDirectory() as tmp:
-        store = Path(tmp if quick else RUNS) / f"{NAME}.sqlite"
+    with study:
         for sw in sweeps:
-            r, rep = run_study_sweep(sw, store, fault_trial, workers)
+            r, rep = study.run(sw, fault_trial)
             rows += [{**x, "scenario_name": sw.scenario} for x in r]
             reports.append(rep)
             timings.append(store_timing(r))
@@ -287,12 +214,13 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     sc0 = load_scenario(sweeps[0].scenario_ref)
     fig = plotting.plot_fault_stops(
         points, a_max=sc0.platform.a_max, T=sc0.sim.T,
-        delays=(0.0, detection_allowance("joystick_stale", sc0)),
+        delays=(0.0,
+                SafetySupervisor(sc0.safety, sc0.sim.T).detection_delay("joystick_stale")),
         title="Fault injection, collaborative: stopping distance and time against the speed "
               "at the onset")
     png = out / f"{NAME}.png"
     plotting.save_figure(fig, png)
-    elapsed = time.perf_counter() - t0
+    elapsed = study.elapsed()
     md = out / f"{NAME}.md"
     atomic_write_text(md, fragment(sweeps, groups, onsets, reports,
                                    (sum(t[0] for t in timings), max(t[1] for t in timings)),

@@ -19,8 +19,6 @@ from __future__ import annotations
 import json
 import math
 import sys
-import tempfile
-import time
 from collections import defaultdict
 from collections.abc import Iterable
 from dataclasses import replace
@@ -35,7 +33,7 @@ from mpcshare.atomic import atomic_write_text
 from mpcshare.runner import simulate
 from mpcshare.runspec import RunSpec
 from mpcshare.sweep import Sweep, load_spec
-from mpcshare.sweep.study import md_table, run_study_sweep, store_timing, timing_text
+from mpcshare.sweep.study import Study, md_table, store_timing, timing_text
 
 NAME = "sequencer"
 HERE = Path(__file__).resolve().parent
@@ -149,20 +147,17 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
         ``groups`` (one per scenario x horizon x backend), ``markdown``, ``figure``,
         ``reports``.
     """
-    t0 = time.perf_counter()
-    out = Path(out_dir) / "studies"
-    out.mkdir(parents=True, exist_ok=True)
+    study = Study(NAME, out_dir, quick, runs=RUNS, workers=WORKERS)
+    out = study.folder
     sweeps = [load_spec(p) for p in SPECS]
-    workers = 1 if quick else WORKERS
     if quick:
         sweeps = [replace(sweeps[1], seeds=(0,))]  # paper-doorway at M = 1 and 10, one seed
     rows: list[dict[str, Any]] = []
     reports = []
     timings: list[tuple[float, int]] = []
-    with tempfile.TemporaryDirectory() as tmp:
-        store = Path(tmp if quick else RUNS) / f"{NAME}.sqlite"
+    with study:
         for sw in sweeps:
-            r, rep = run_study_sweep(sw, store, compare_backends, workers)
+            r, rep = study.run(sw, compare_backends)
             rows += [{**x, "scenario_name": sw.scenario} for x in r]
             reports.append(rep)
             timings.append(store_timing(r))
@@ -177,7 +172,7 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
               "shared 2-core machine)")
     png = out / f"{NAME}.png"
     plotting.save_figure(fig, png)
-    elapsed = time.perf_counter() - t0
+    elapsed = study.elapsed()
     md = out / f"{NAME}.md"
     atomic_write_text(md, fragment(sweeps, groups, reports,
                                    (sum(t[0] for t in timings), max(t[1] for t in timings)),

@@ -11,7 +11,7 @@ Sweep (``experiments/sweeps/tremor.toml``): horizon M x R_a = r I x tremor ampli
 paper-obstacles, collaborative. The human model's tremor is 4-8 Hz noise read once per
 period T = 0.1 s, so it is aliased into 2-5 Hz (its RMS is kept): the band measured here is
 2-5 Hz, where the power is (the figure's PSDs show it). For each of U_h, U and the blend U_m
-(from the same trace's alpha, U_h and U_c columns), the forward part (along the heading) and
+(the trace's ``um_*`` columns), the forward part (along the heading) and
 the turn part (U_theta) are high-passed at 2 Hz (4th-order Butterworth, zero phase), and their
 energy is summed over all steps and over the correction-phase steps (alpha > 0) alone; a
 cell's gain is 10 log10 of the energy of U (or U_m) over that of U_h, pooled over its trials.
@@ -27,8 +27,6 @@ from __future__ import annotations
 import json
 import math
 import sys
-import tempfile
-import time
 from collections import defaultdict
 from collections.abc import Iterable
 from dataclasses import replace
@@ -39,154 +37,31 @@ import numpy as np
 from scipy import signal
 
 from mpcshare import plotting
-from mpcshare.atomic import atomic_write_text
-from mpcshare.loop import RunResult
+from mpcshare.analysis import BAND, band_energies, db, jackknife_gain_db, signal_parts
 from mpcshare.runner import simulate
 from mpcshare.runspec import RunSpec
-from mpcshare.sequencer import Sequencer
+from mpcshare.sequencer import first_step_gain
 from mpcshare.sweep import Sweep, load_spec
-from mpcshare.sweep.study import md_table, run_study_sweep, store_timing, timing_text
+from mpcshare.sweep.study import Study, md_table, store_timing, timing_text
 
 NAME = "tremor"
 HERE = Path(__file__).resolve().parent
 SPEC = HERE / "sweeps" / "tremor.toml"
 RUNS = HERE.parent / "runs"
 WORKERS = 2
-BAND = (2.0, 5.0)  # [Hz]: the aliased 4-8 Hz tremor at 1/T = 10 Hz
-EDGE = 10  # steps dropped at each end of a run (the zero-phase filter's transients)
 PARTS = ("fwd", "rot")
 SIGNALS = ("uh", "u", "um")
 
 
-def parts(res: RunResult, which: str) -> dict[str, np.ndarray]:
-    """The forward and turn parts of an increment signal of a trace.
-
-    Parameters
-    ----------
-    res : RunResult
-    which : {"uh", "u", "um", "uc"}
-        U_h, U, U_c, or the blend U_m = (1 - alpha) U_h + alpha U_c of eq. 6.
-
-    Returns
-    -------
-    dict
-        ``fwd``: the position step along the heading theta(k) in [m]; ``rot``: the heading
-        step in [rad].
-    """
-    col = res.column
-    if which == "um":
-        a = col("alpha")
-        x = (1 - a) * col("uh_x") + a * col("uc_x")
-        y = (1 - a) * col("uh_y") + a * col("uc_y")
-        t = (1 - a) * col("uh_theta") + a * col("uc_theta")
-    else:
-        x, y, t = col(f"{which}_x"), col(f"{which}_y"), col(f"{which}_theta")
-    th = col("theta")
-    return {"fwd": x * np.cos(th) + y * np.sin(th), "rot": t}
-
-
-def band_part(x: np.ndarray, fs: float) -> np.ndarray | None:
-    """The part of ``x`` above ``BAND[0]`` (zero-phase Butterworth high-pass), or None if short.
-
-    Up to the Nyquist frequency fs / 2 = ``BAND[1]`` this is the 2-5 Hz band.
-    """
-    sos = signal.butter(4, BAND[0], btype="highpass", fs=fs, output="sos")
-    if len(x) <= 3 * (2 * len(sos) + 1) + 2 * EDGE:
-        return None
-    return signal.sosfiltfilt(sos, x)
-
-
-def first_gain(scenario: Any) -> float:
-    """The sequencer's g: U_a(0) = g (u_m - U_h) under constant prediction (x axis)."""
-    seq = Sequencer(scenario.sequencer)
-    return float(seq.step(np.zeros(3), np.zeros(3), np.ones(3)).u_a[0])
-
-
 def tremor_trial(spec: RunSpec) -> dict[str, Any]:
-    """One trial: ``summary.json`` plus the band energies of U_h, U and the blend.
+    """One trial: ``summary.json`` plus, under ``band``, the band energies of U_h, U and U_m.
 
-    Returns
-    -------
-    dict
-        The summary, plus ``band``: for each part (``fwd`` [m], ``rot`` [rad]) and signal
-        (``uh``, ``u``, ``um``) the energy of its part above 2 Hz, summed over all steps
-        (``P_W_all``) and over the correction-phase steps (``P_W_corr``), and the cross sums
-        of U's and U_m's band parts with U_h's (``P_ux_*``, ``P_umx_*``); ``n_all``,
-        ``n_corr`` the step counts; ``alpha_corr`` the mean alpha over the correction steps;
-        ``pred_seq_corr`` / ``pred_blend_corr`` the means of 1 - g alpha and 1 - alpha over
-        them (the per-step gains dU/dU_h if U_c did not depend on U_h); ``g``.
+    :func:`mpcshare.analysis.band_energies`, with the sequencer's first-step gain g
+    (:func:`mpcshare.sequencer.first_step_gain`, x axis).
     """
     res, summary = simulate(spec)
-    fs = 1.0 / res.scenario.sim.T
-    n = len(res.records)
-    alpha = res.column("alpha") if n else np.zeros(0)
-    keep = np.zeros(n, dtype=bool)
-    keep[EDGE:n - EDGE] = True
-    corr = keep & (alpha > 0)
-    g = first_gain(res.scenario)
-    out: dict[str, Any] = {
-        "n_all": int(keep.sum()), "n_corr": int(corr.sum()), "g": g,
-        "alpha_corr": float(alpha[corr].mean()) if corr.any() else None,
-        "pred_seq_corr": float(np.mean(1 - g * alpha[corr])) if corr.any() else None,
-        "pred_blend_corr": float(np.mean(1 - alpha[corr])) if corr.any() else None,
-    }
-    sig = {w: parts(res, w) for w in SIGNALS} if n else {}
-    for p in PARTS:
-        hp = {w: band_part(sig[w][p], fs) if n else None for w in SIGNALS}
-        for where, mask in (("all", keep), ("corr", corr)):
-            ok = hp["uh"] is not None
-            for w in SIGNALS:
-                out[f"{p}_{w}_{where}"] = float(np.sum(hp[w][mask] ** 2)) if ok else None
-            for w in ("u", "um"):
-                out[f"{p}_{w}x_{where}"] = (float(np.sum(hp[w][mask] * hp["uh"][mask]))
-                                            if ok else None)
-    return {**summary, "band": out}
-
-
-def db(num: float, den: float) -> float:
-    """10 log10(num / den), NaN when undefined."""
-    if not (den > 0 and num > 0):
-        return float("nan")
-    return 10.0 * math.log10(num / den)
-
-
-def _gain_db(c: float, u: float) -> float:
-    """20 log10 |c / u|: the dB of a least-squares gain c / u (NaN if undefined)."""
-    beta = c / u if u > 0 else float("nan")
-    return 20.0 * math.log10(abs(beta)) if beta == beta and beta != 0 else float("nan")
-
-
-def jackknife_gain_db(c: np.ndarray, u: np.ndarray, c2: np.ndarray | None = None,
-                      u2: np.ndarray | None = None) -> tuple[float, float]:
-    """A pooled gain in dB and its jackknife standard error over the trials.
-
-    Parameters
-    ----------
-    c, u : array (n,)
-        Per trial: the cross sum of a signal's band part with U_h's, and U_h's energy.
-    c2, u2 : array (n,), optional
-        A second gain's: then the result is the difference of the two gains in dB.
-
-    Returns
-    -------
-    (float, float)
-        ``20 log10 |sum c / sum u|`` (minus the second's), and the jackknife standard error
-        ``sqrt((n - 1) / n sum (x_-i - mean x_-i)^2)`` over leave-one-trial-out estimates.
-    """
-    def est(mask: np.ndarray) -> float:
-        g = _gain_db(float(c[mask].sum()), float(u[mask].sum()))
-        if c2 is not None and u2 is not None:
-            g -= _gain_db(float(c2[mask].sum()), float(u2[mask].sum()))
-        return g
-
-    n = len(c)
-    full = est(np.ones(n, dtype=bool))
-    if n < 2:
-        return full, float("nan")
-    loo = np.array([est(np.arange(n) != i) for i in range(n)])
-    if not np.all(np.isfinite(loo)):
-        return full, float("nan")
-    return full, float(math.sqrt((n - 1) / n * np.sum((loo - loo.mean()) ** 2)))
+    g = float(first_step_gain(res.scenario.sequencer)[0])
+    return {**summary, "band": band_energies(res, SIGNALS, gain=g)}
 
 
 def cell_stats(rows: Iterable[dict[str, Any]]) -> dict[str, Any]:
@@ -248,7 +123,7 @@ def psd_example(seed: int = 0, amplitude: float = 0.08) -> dict[str, Any]:
                              [f"human.tremor_amplitude={amp}"])
         fs = 1.0 / res.scenario.sim.T
         for w in (SIGNALS if amp > 0 else ("uh",)):
-            for p, x in parts(res, w).items():
+            for p, x in signal_parts(res, w).items():
                 f, pxx = signal.welch(x, fs=fs, nperseg=min(64, len(x)))
                 out[(p, w, amp)] = pxx
                 out["f"] = f
@@ -276,16 +151,11 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     dict
         ``cells`` (one per M x r x amplitude), ``markdown``, ``figure``, ``report``.
     """
-    t0 = time.perf_counter()
-    out = Path(out_dir) / "studies"
-    out.mkdir(parents=True, exist_ok=True)
     sweep = load_spec(SPEC)
-    workers = 1 if quick else WORKERS
     if quick:
         sweep = _quick(sweep)
-    with tempfile.TemporaryDirectory() as tmp:
-        store = Path(tmp if quick else RUNS) / f"{NAME}.sqlite"
-        rows, rep = run_study_sweep(sweep, store, tremor_trial, workers)
+    with Study(NAME, out_dir, quick, runs=RUNS, workers=WORKERS) as st:
+        rows, rep = st.run(sweep, tremor_trial)
     groups: dict[tuple, list] = defaultdict(list)
     for r in rows:
         groups[(int(r["sequencer.horizon"]), _r(r["sequencer.r"]),
@@ -331,12 +201,38 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     fig = plotting.plot_line_panels(
         psd_panels + gain_panels, ncols=2,
         title="Tremor carried from U_h into U (2-5 Hz, the aliased 4-8 Hz tremor)")
-    png = out / f"{NAME}.png"
-    plotting.save_figure(fig, png)
-    elapsed = time.perf_counter() - t0
-    md = out / f"{NAME}.md"
-    atomic_write_text(md, fragment(sweep, cells, rep, store_timing(rows), elapsed, quick))
-    return {"cells": cells, "markdown": md, "figure": png, "report": rep}
+    plotting.save_figure(fig, st.png)
+    md = st.write(fragment(sweep, cells, rep, store_timing(rows), st.elapsed(), quick))
+    return {"cells": cells, "markdown": md, "figure": st.png, "report": rep}
+
+
+#: What the algebra says of eq. 22, before the simulation (issue 13, item 6).
+ALGEBRA = (
+    "**What the algebra says, before the simulation.** Eq. 22 reads dU/dU_h = I + F_h and "
+    "asks I + F_h < (1 - alpha) I. It has two readings. (a) With X_m built from the current "
+    "U_h, as the paper's fig. 1 and eq. 1 build it (X_m = X + U_m, U_m = (1 - alpha) U_h + "
+    "alpha U_c), the sequencer's first step under constant prediction is U = (1 - g) U_h + "
+    "g U_m, g in (0, 1) its first-step gain (`mpcshare.sequencer.first_step_gain`; "
+    "g = q / (q + r) at M = 1), so with U_c held dU/dU_h = 1 - g alpha >= 1 - alpha for "
+    "every horizon M and every R_a > 0: eq. 22 cannot hold; U lies between U_h and the "
+    "blend. (b) With X_m held fixed (the paper's own reading in eq. 15's F_h, the "
+    "sensitivity with the reference fixed), I + F_h = (1 - g) I, which at M = 1 is "
+    "(I + R_a^-1 Q_a)^-1 = 0.000999 I at the paper's Q_a = I, R_a = 1e-3 I: the condition "
+    "is met on paper (for every alpha < g = 0.999). Checked numerically on the sequencer "
+    "(M in {1, 2, 5, 10, 25, 50}, r from 1e-4 to 100): U = (1 - g) U_h + g U_m to 3e-17, "
+    "dU/dU_h = 1 - g alpha to 3e-11 by finite differences, never below 1 - alpha, and the "
+    "derivative with X_m fixed equal to 1 - g (to (1 + 1/r)^-1 at M = 1, within 1e-5). In "
+    "floating point g rounds to 1 at long horizons and small r (1 - g below 1e-15 for "
+    "M >= 5 at r <= 1e-3), where reading (a) gives the blend itself. The table's '1 - g' column is "
+    "reading (b)'s I + F_h; the measured dB beside it are reading (a) in the closed loop, "
+    "where U_c itself also moves with U_h."
+)
+
+
+def _one_minus(g: float) -> str:
+    """``1 - g`` to 3 significant digits (0 where g rounds to 1 or above)."""
+    v = 1.0 - g
+    return "0" if v <= 0 else f"{v:.3g}"
 
 
 def _pm(v: float, se: float, anti: bool = False) -> str:
@@ -419,7 +315,8 @@ def fragment(sweep: Sweep, cells: list[dict], rep: Any, timing: tuple[float, int
                if turn_below else "")
             + ("So the paper's claim of eq. 22, that the sequencer passes less of the human's "
                "variation than the plain blend, does not hold in our model where it is "
-               "measured cleanly (the forward part): with U_h's path through X_m counted, "
+               "measured cleanly (the forward part), as reading (a) says it cannot: with "
+               "U_h's path through X_m counted, "
                "U = (1 - g) U_h + g U_m lies between U_h and the blend, the same as the blend "
                "at the paper's R_a = 1e-3 I (g = 0.999) and for M >= 5 (g -> 1 at r <= 1), nearer "
                "U_h as R_a grows (g = Q/(Q + R) at M = 1). Note also that the blend itself "
@@ -444,7 +341,7 @@ def fragment(sweep: Sweep, cells: list[dict], rep: Any, timing: tuple[float, int
         "4th-order Butterworth high-pass at 2 Hz, up to the 5 Hz Nyquist frequency), where the "
         "power is (the PSDs in the figure). " + floor
         + "Each signal, U_h, U (the sequencer's output) and the blend U_m = (1 - alpha) U_h + "
-        "alpha U_c of eq. 6 (computed from the same trace's columns), is split into its "
+        "alpha U_c of eq. 6 (the trace's U_m columns), is split into its "
         "forward part (along the heading: the v axis's tremor) and its turn part (U_theta: "
         "the omega axis's). **Tremor carried** = 20 log10 |beta|, beta the least-squares gain "
         "of the signal's band part on U_h's band part, pooled over a cell's trials (± its "
@@ -455,6 +352,8 @@ def fragment(sweep: Sweep, cells: list[dict], rep: Any, timing: tuple[float, int
         "details. 'eq. 22 via X_m' is 20 log10 of the mean of 1 - g alpha over the correction "
         "steps and 'blend, alpha only' of 1 - alpha: the per-step gains if U_c did not depend "
         "on U_h.",
+        "",
+        ALGEBRA,
         "",
         f"At the paper's M = 1, R_a = 1e-3 I, over the correction steps, U carries "
         f"{span('fwd_seq_corr', paper)} (forward) and {span('rot_seq_corr', paper)} (turn) of "
@@ -473,11 +372,12 @@ def fragment(sweep: Sweep, cells: list[dict], rep: Any, timing: tuple[float, int
         "",
         md_table(
             ["M", "r", "tremor", "g", "trials", "goal", "collisions", "corr. steps",
-             "alpha (corr.)", "U fwd", "blend fwd", "U - blend fwd", "U turn", "blend turn",
+             "alpha (corr.)", "1 - g", "U fwd", "blend fwd", "U - blend fwd", "U turn",
+             "blend turn",
              "U - blend turn", "eq. 22 via X_m", "blend, alpha only",
              "U_h band RMS fwd [mm]", "U_h band RMS turn [mrad]"],
             [[c["M"], f"{c['r']:g}", f"{c['amp']:g}", f"{c['g']:.4g}", c["n"], c["goal"],
-              c["collisions"], int(c["n_corr"]), c["alpha_corr"],
+              c["collisions"], int(c["n_corr"]), c["alpha_corr"], _one_minus(c["g"]),
               _pm(c["fwd_seq_corr"], c["fwd_seq_se_corr"],
                   c["fwd_seq_anti_corr"]),
               _pm(c["fwd_blend_corr"], c["fwd_blend_se_corr"],

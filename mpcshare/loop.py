@@ -46,9 +46,11 @@ class StepRecord:
     Poses and increments in [m, m, rad]; v in [m/s], omega in [rad/s]; d in [m].
     ``x, y, theta`` is the pose X(k) at the start of the step; the increments are those
     computed at that pose. ``jv, jw`` is the stick as the human gave it (before fault
-    injection and the safety supervisor); ``fault`` names the faults the supervisor saw
-    this step ("" if none); ``protective`` is True when the protective stop refused the
-    step's command and the platform braked instead (:mod:`mpcshare.safety.protective`).
+    injection and the safety supervisor); ``um_*`` is the mediated increment U_m of eq. 6,
+    ``(1 - alpha) U_h + alpha U_c`` (X_m = X + U_m is what the sequencer tracks); ``fault``
+    names the faults the supervisor saw this step ("" if none); ``protective`` is True when
+    the protective stop refused the step's command and the platform braked instead
+    (:mod:`mpcshare.safety.protective`).
     """
 
     k: int
@@ -64,6 +66,9 @@ class StepRecord:
     uc_x: float
     uc_y: float
     uc_theta: float
+    um_x: float
+    um_y: float
+    um_theta: float
     ua_x: float
     ua_y: float
     ua_theta: float
@@ -281,6 +286,7 @@ class Loop:
             jv=raw.v_axis, jw=raw.omega_axis,
             uh_x=u_h[0], uh_y=u_h[1], uh_theta=u_h[2],
             uc_x=d.u_c[0], uc_y=d.u_c[1], uc_theta=d.u_c[2],
+            um_x=d.u_m[0], um_y=d.u_m[1], um_theta=d.u_m[2],
             ua_x=s.u_a[0], ua_y=s.u_a[1], ua_theta=s.u_a[2],
             u_x=u[0], u_y=u[1], u_theta=u[2],
             v=out.v_cmd, omega=out.omega_cmd,

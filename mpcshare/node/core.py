@@ -396,6 +396,7 @@ class SharedControlNode:
             jv=raw.v_axis, jw=raw.omega_axis,
             uh_x=u_h[0], uh_y=u_h[1], uh_theta=u_h[2],
             uc_x=d.u_c[0], uc_y=d.u_c[1], uc_theta=d.u_c[2],
+            um_x=d.u_m[0], um_y=d.u_m[1], um_theta=d.u_m[2],
             ua_x=s.u_a[0], ua_y=s.u_a[1], ua_theta=s.u_a[2],
             u_x=u[0], u_y=u[1], u_theta=u[2],
             v=out.v_cmd, omega=out.omega_cmd,

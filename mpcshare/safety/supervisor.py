@@ -195,6 +195,23 @@ class SafetySupervisor:
         self.events: list[tuple[float, str]] = []
         self.end_fault: str | None = None
 
+    def detection_delay(self, kind: str) -> float:
+        """Time in [s] this supervisor takes, by design, to see a fault of ``kind``.
+
+        A sample is stale once it is strictly older than the timeout (``joystick_timeout``,
+        or ``scan_timeout_periods * T``), so a stale input is seen at the first period after
+        it: 0.3 s for both at the defaults and T = 0.1 s. Every other kind of fault is seen
+        in the step it arrives (0).
+        """
+        T, p = self.T, self.params
+        if kind == "joystick_stale":
+            timeout = float(p.joystick_timeout)
+        elif kind == "scan_stale":
+            timeout = float(p.scan_timeout_periods * T)
+        else:
+            return 0.0
+        return (math.floor(timeout / T + 1e-9) + 1) * T
+
     @property
     def last(self) -> Verdict | None:
         """The verdict of the latest :meth:`check` (None before the first)."""

@@ -9,7 +9,7 @@ Build apart from solve: a :class:`SequencerProblem` holds one step's data (eqs. 
 from mpcshare.sequencer.errors import BackendNotFound, UnsupportedProblem
 from mpcshare.sequencer.params import SequencerParams
 from mpcshare.sequencer.problem import SequencerProblem, clearance_halfplanes
-from mpcshare.sequencer.sequencer import Sequencer, SequencerStep
+from mpcshare.sequencer.sequencer import Sequencer, SequencerStep, first_step_gain
 from mpcshare.sequencer.solution import SOLVED, SequencerSolution
 from mpcshare.sequencer.solve import available_backends, make_backend, solve
 
@@ -23,6 +23,7 @@ __all__ = [
     "SequencerSolution",
     "UnsupportedProblem",
     "available_backends",
+    "first_step_gain",
     "clearance_halfplanes",
     "make_backend",
     "solve",

@@ -291,3 +291,21 @@ class Sequencer:
             u = self._project(u, up)
         self._u_prev = u
         return SequencerStep(u, u - u_h, status, (time.perf_counter() - t0) * 1e6, False)
+
+
+def first_step_gain(params: SequencerParams) -> np.ndarray:
+    """The sequencer's first-step gain g per axis: U_a(0) = g (u_m - U_h) (eqs. 15-21).
+
+    Under constant prediction and with no bound active, the first correction is this
+    diagonal gain times the gap between the mediated increment and the human's, so the
+    applied U(k) = (1 - g) U_h(k) + g u_m. ``g = q / (q + r)`` per axis at M = 1 (Q_a =
+    diag(q), R_a = diag(r)); g grows toward 1 with M. Measured on a fresh sequencer of
+    ``params`` (one step from rest with U_h = 0 and u_m = 1), so its backend's own solution.
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,) g for (x, y, theta), each in (0, 1] (1 to rounding when r << q or M is long).
+    """
+    return np.asarray(Sequencer(params).step(np.zeros(3), np.zeros(3), np.ones(3)).u_a,
+                      dtype=float)

@@ -1,28 +1,107 @@
-"""Plumbing shared by the sweep studies in ``experiments/study_*.py``.
+"""The skeleton every sweep study in ``experiments/study_*.py`` shares.
 
 A study runs a sweep with its own trial function (one that reads the trace, not only the
-summary) into a resumable store, then reports from the store's rows: these are the steps
-every study repeats.
+summary; :mod:`mpcshare.analysis` computes what it reads) into a resumable store, then
+reports from the store's rows. :class:`Study` holds the steps every study repeats: its
+output files (``studies/NAME.md`` and ``NAME.png``), its store (``runs/NAME.sqlite``, or a
+temporary one in the quick setting), its workers (serial when quick) and its clock::
+
+    with Study("tremor", out_dir, quick, runs=RUNS, workers=2) as st:
+        rows, rep = st.run(sweep, tremor_trial)
+        ...                                   # group rows, draw the figure into st.png
+        st.write(fragment(..., st.elapsed(), quick))
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
-import math
 import multiprocessing
+import tempfile
+import time
 from collections.abc import Iterable
 from datetime import datetime
 from pathlib import Path
 from typing import Any
 
+from mpcshare.analysis import wilson_interval
 from mpcshare.markdown import fmt_value, md_table
 from mpcshare.sweep.executor import default_window, run_sweep, trial_fn_name
 from mpcshare.sweep.spec import Sweep
 from mpcshare.sweep.store import Store
 
 __all__ = [
-    "fmt_value", "md_table", "run_study_sweep", "store_timing", "timing_text", "wilson_interval",
+    "Study", "fmt_value", "md_table", "run_study_sweep", "store_timing", "timing_text",
+    "wilson_interval",
 ]
+
+
+class Study:
+    """One study's run: output files, store, workers and clock (see the module docstring).
+
+    Parameters
+    ----------
+    name : str
+        The study's name: ``studies/NAME.md``, ``studies/NAME.png``, ``runs/NAME.sqlite``.
+    out_dir : str or Path
+        The figures folder (its ``studies/`` is created).
+    quick : bool
+        A handful of trials for the tests: serially, into a temporary store.
+    runs : Path
+        The folder of the resumable stores.
+    workers : int
+        Worker processes of a full run.
+    """
+
+    def __init__(self, name: str, out_dir: str | Path, quick: bool, runs: Path,
+                 workers: int = 2) -> None:
+        self.name, self.quick = name, bool(quick)
+        self.folder = Path(out_dir) / "studies"
+        self.runs = Path(runs)
+        self.workers = 1 if quick else int(workers)
+        self._tmp: tempfile.TemporaryDirectory[str] | None = None
+        self._t0 = time.perf_counter()
+
+    def __enter__(self) -> Study:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        if self.quick:
+            self._tmp = tempfile.TemporaryDirectory()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._tmp is not None:
+            self._tmp.cleanup()
+            self._tmp = None
+
+    @property
+    def store(self) -> Path:
+        """The study's SQLite store (a temporary one in the quick setting)."""
+        where = Path(self._tmp.name) if self._tmp is not None else self.runs
+        return where / f"{self.name}.sqlite"
+
+    @property
+    def png(self) -> Path:
+        """The study's figure, ``studies/NAME.png``."""
+        return self.folder / f"{self.name}.png"
+
+    @property
+    def md(self) -> Path:
+        """The study's Markdown fragment, ``studies/NAME.md``."""
+        return self.folder / f"{self.name}.md"
+
+    def run(self, sweep: Sweep, fn: Any) -> tuple[list, Any]:
+        """Run ``sweep`` with the trial function ``fn``; return (ok rows, report)."""
+        return run_study_sweep(sweep, self.store, fn, self.workers)
+
+    def elapsed(self) -> float:
+        """Seconds since the study was made (figures included, when asked last)."""
+        return time.perf_counter() - self._t0
+
+    def write(self, text: str) -> Path:
+        """Write the fragment, whole or not at all; return its path."""
+        from mpcshare.atomic import atomic_write_text
+
+        atomic_write_text(self.md, text)
+        return self.md
 
 
 def run_study_sweep(sweep: Sweep, store_path: Path, fn: Any, workers: int) -> tuple[list, Any]:
@@ -66,35 +145,3 @@ def timing_text(total: int, run: int, skipped: int, failed: int, span: float, wo
             f"process{'es' if workers != 1 else ''} (first trial's start to last trial's "
             f"finish, from the store); this invocation ran {run} of them ({skipped} taken "
             f"from the store) and took {elapsed:.0f} s, figures included")
-
-
-#: The standard normal's 97.5 % quantile (a two-sided 95 % interval).
-Z95 = 1.959963984540054
-
-
-def wilson_interval(k: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion.
-
-    Parameters
-    ----------
-    k : int
-        Successes, 0 <= k <= n.
-    n : int
-        Trials (n = 0 gives the uninformative interval (0, 1)).
-    z : float
-        Normal quantile of the two-sided level (1.96: 95 %).
-
-    Returns
-    -------
-    (float, float)
-        ``(p~ - h, p~ + h)`` with ``p~ = (k + z^2/2) / (n + z^2)`` and
-        ``h = z sqrt(k (n - k) / n + z^2 / 4) / (n + z^2)`` (Wilson 1927).
-    """
-    if n <= 0:
-        return 0.0, 1.0
-    if not 0 <= k <= n:
-        raise ValueError(f"need 0 <= k <= n, got k={k}, n={n}")
-    z2 = z * z
-    centre = (k + z2 / 2.0) / (n + z2)
-    half = z * math.sqrt(k * (n - k) / n + z2 / 4.0) / (n + z2)
-    return max(0.0, centre - half), min(1.0, centre + half)

@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from mpcshare.analysis import Z95, wilson_interval
 from mpcshare.cli.figures import load_experiment
 from mpcshare.runner import simulate
 from mpcshare.scenario import load_scenario
-from mpcshare.sweep.study import Z95, wilson_interval
 from mpcshare.world.obstacles import Hole, Polygon
 
 FIG9 = load_experiment(Path(__file__).resolve().parents[2] / "experiments" / "fig9_limitation.py")

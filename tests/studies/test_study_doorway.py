@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 from scipy import stats
 
+from mpcshare.analysis import wilson_interval
 from mpcshare.cli.figures import load_experiment
-from mpcshare.sweep.study import wilson_interval
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 STUDY = load_experiment(EXPERIMENTS / "study_doorway.py")

@@ -7,6 +7,8 @@ from pathlib import Path
 import pytest
 
 from mpcshare.cli.figures import load_experiment
+from mpcshare.safety import SafetySupervisor
+from mpcshare.scenario import load_scenario
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 STUDY = load_experiment(EXPERIMENTS / "study_faults.py")
@@ -47,10 +49,11 @@ def test_faults_seen_at_once_stop_within_the_braking_bound(quick):
 
 
 def test_stale_faults_are_seen_one_period_after_the_timeout():
-    sc = STUDY.load_scenario("paper-doorway")
-    assert STUDY.detection_allowance("joystick_stale", sc) == pytest.approx(0.3)
-    assert STUDY.detection_allowance("scan_stale", sc) == pytest.approx(0.3)
-    assert STUDY.detection_allowance("joystick_nan", sc) == 0.0
+    sc = load_scenario("paper-doorway")
+    sup = SafetySupervisor(sc.safety, sc.sim.T)
+    assert sup.detection_delay("joystick_stale") == pytest.approx(0.3)
+    assert sup.detection_delay("scan_stale") == pytest.approx(0.3)
+    assert sup.detection_delay("joystick_nan") == 0.0
 
 
 def test_stale_faults_stop_within_the_worst_case_bound(quick):

@@ -10,6 +10,7 @@ import pytest
 from mpcshare.cli.figures import load_experiment
 from mpcshare.runner import simulate
 from mpcshare.scenario import load_scenario
+from mpcshare.sequencer import first_step_gain
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 STUDY = load_experiment(EXPERIMENTS / "study_tremor.py")
@@ -40,7 +41,7 @@ def test_the_band_measured_holds_the_tremor(quick):
 @pytest.mark.parametrize(("M", "r", "g"), [(1, 1e-3, 1 / 1.001), (1, 1.0, 0.5)])
 def test_first_gain_at_m1_is_q_over_q_plus_r(M, r, g):
     sc = load_scenario("paper-obstacles", [f"sequencer.horizon={M}", f"sequencer.r=[{r},{r},{r}]"])
-    assert STUDY.first_gain(sc) == pytest.approx(g, rel=1e-12)
+    assert first_step_gain(sc.sequencer)[0] == pytest.approx(g, rel=1e-12)
 
 
 def test_sequencer_output_is_between_human_and_blend_on_the_trace():
@@ -48,10 +49,11 @@ def test_sequencer_output_is_between_human_and_blend_on_the_trace():
     # reading of eq. 22 rests on, checked on a closed-loop trace with R_a = I (g = 0.5).
     over = ["human.tremor_amplitude=0.08", "sequencer.r=[1.0, 1.0, 1.0]", "sim.t_max=15.0"]
     res, _ = simulate("paper-obstacles", "collaborative", 3, over)
-    g = STUDY.first_gain(res.scenario)
+    g = first_step_gain(res.scenario.sequencer)[0]
     a = res.column("alpha")
     assert (a > 0).any()
     for ax in ("x", "y", "theta"):
         uh, uc = res.column(f"uh_{ax}"), res.column(f"uc_{ax}")
         um = (1 - a) * uh + a * uc
+        np.testing.assert_array_equal(res.column(f"um_{ax}"), um)  # the trace's U_m column
         np.testing.assert_allclose(res.column(f"u_{ax}"), (1 - g) * uh + g * um, atol=1e-12)
