@@ -213,6 +213,15 @@ class Sequencer:
 
     # -- the step --------------------------------------------------------------------------
 
+    @property
+    def first_step_gain(self) -> np.ndarray:
+        """The (3,) Riccati first-step gain g per axis (x, y, theta).
+
+        U_a(0) = g (u_m - U_h) under constant prediction with no bound active, so
+        U(k) = (1 - g) U_h(k) + g u_m (eqs. 15-21); see :func:`first_step_gain`.
+        """
+        return self._g.copy()
+
     def step(self, x, u_h, u_m, u_prev=None, *, u_h_future=None,
              obstacle_points=None, fail: str | None = None) -> SequencerStep:
         """One receding-horizon step: U(k) = U_h(k) + U_a(0).
