@@ -201,18 +201,18 @@ def _spread(values: list[float]) -> str:
 
 
 def versus(cells: dict, a: str, b: str) -> str:
-    """Scheme a against scheme b, pooled: each outcome above, below or not distinguishable.
+    """Scheme a against scheme b, pooled: per outcome, more or fewer, or intervals overlapping.
 
-    Above / below: the two 95 % Wilson intervals do not overlap.
+    More / fewer: the two 95 % Wilson intervals do not overlap.
     """
     parts = []
     for key, label in OUTCOMES:
         ca, cb = cells[("all", a)][key], cells[("all", b)][key]
         if not (ca["n"] and cb["n"]):
             continue
-        word = ("above" if ca["lo"] > cb["hi"] else "below" if ca["hi"] < cb["lo"]
-                else "not distinguishable from")
-        parts.append(f"{label} {ca['k']}/{ca['n']} vs {cb['k']}/{cb['n']} ({word} `{b}`'s)")
+        word = ("more, intervals apart" if ca["lo"] > cb["hi"] else
+                "fewer, intervals apart" if ca["hi"] < cb["lo"] else "intervals overlap")
+        parts.append(f"{label} {ca['k']}/{ca['n']} vs {cb['k']}/{cb['n']} ({word})")
     return f"`{a}` against `{b}`: " + "; ".join(parts)
 
 
