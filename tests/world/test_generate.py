@@ -139,7 +139,7 @@ def test_unknown_kind():
 
 
 def test_human_world_keeps_what_the_human_perceives():
-    sc = next(s for s in generate_scenes("field", 10, seed=5) if laser_only_ids(s))
+    sc = next(s for s in generate_scenes("field", 3, seed=5) if laser_only_ids(s))
     hw = human_world(sc)
     assert [o.id for o in hw.obstacles] == [o.id for o in sc.obstacles if o.perceived_by_human]
     assert hw.human == sc.human and hw.start == sc.start and hw.goal == sc.goal
