@@ -24,6 +24,7 @@ again by hand: ``mpcshare run runs/scenes/schemes/field-straight-3.toml``), the 
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import tempfile
 import time
@@ -34,10 +35,11 @@ from typing import Any
 import numpy as np
 
 from mpcshare import plotting
+from mpcshare.analysis import outcome_rate
 from mpcshare.atomic import atomic_write_text
 from mpcshare.scenario import Scenario
 from mpcshare.sweep.scenes import SceneFile, run_sweeps, scene_sweep, write_scenes
-from mpcshare.sweep.study import md_table, store_timing, timing_text, wilson_interval
+from mpcshare.sweep.study import md_table, store_timing, timing_text
 from mpcshare.world.generate import CorridorParams, FieldParams, SceneParams
 
 NAME = "schemes"
@@ -104,16 +106,14 @@ def cell_stats(trials: list[dict[str, Any]], passable: dict[str, bool]) -> dict[
     """Outcome counts with 95 % Wilson intervals and the metrics' spread, for some trials."""
     n = len(trials)
     ok = [t for t in trials if passable.get(t["scene"], False)]
-    counts = {
-        "success": (sum(bool(t["reached_goal"]) for t in trials), n),
-        "collision": (sum(bool(t["collided"]) for t in trials), n),
-        "fall": (sum(bool(t["fell"]) for t in trials), n),
-        "freeze": (sum(t["termination"] == "timeout" for t in ok), len(ok)),
+    rates = {
+        "success": outcome_rate(trials, outcome="reached_goal"),
+        "collision": outcome_rate(trials, outcome="collided"),
+        "fall": outcome_rate(trials, outcome="fell"),
+        "freeze": outcome_rate(ok, outcome=lambda t: t["termination"] == "timeout"),
     }
     out: dict[str, Any] = {"n": n, "passable": len(ok)}
-    for key, (k, m) in counts.items():
-        lo, hi = wilson_interval(k, m)
-        out[key] = {"k": k, "n": m, "rate": k / m if m else float("nan"), "lo": lo, "hi": hi}
+    out.update({key: dataclasses.asdict(r) for key, r in rates.items()})
     out["intervention_mm"] = [1e3 * float(t["mean_intervention_m"]) for t in trials]
     out["alpha_tv"] = [float(t["alpha_total_variation"]) for t in trials]
     out["other"] = sorted({t["termination"] for t in trials} - {"goal", "collision", "fall",

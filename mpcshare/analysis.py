@@ -9,6 +9,9 @@ group them and what to draw.
   (:meth:`~mpcshare.safety.SafetySupervisor.detection_delay`).
 - :func:`door_pass_time`: when the platform's centre crosses a doorway's line.
 - :func:`disagreement`: |U - U_h|, what the assistance changed of the human's command.
+- :func:`mean_intervention`, :func:`alpha_total_variation`: the summary's
+  ``mean_intervention_m`` (|U - U_h|'s position part, mean over steps) and how much alpha
+  moved over a run.
 - :func:`signal_parts`, :func:`band_part`, :func:`band_energies`, :func:`db`,
   :func:`jackknife_gain_db`: the tremor band energies and their pooled gains.
 - :func:`outcome_rate`: ``k`` of ``n`` trials with its 95 % Wilson interval, the one count
@@ -33,12 +36,14 @@ __all__ = [
     "BAND",
     "EDGE",
     "Rate",
+    "alpha_total_variation",
     "band_energies",
     "band_part",
     "db",
     "disagreement",
     "door_pass_time",
     "jackknife_gain_db",
+    "mean_intervention",
     "outcome_rate",
     "signal_parts",
     "stop_after_fault",
@@ -234,6 +239,35 @@ def disagreement(res: RunResult) -> dict[str, float | None]:
         "disagreement_corr_mm": 1e3 * float(du[corr].mean()) if corr.any() else None,
         "step_mm": 1e3 * float(np.hypot(col("uh_x"), col("uh_y")).mean()) if n else 0.0,
     }
+
+
+def alpha_total_variation(alpha: Any) -> float:
+    """Total variation of the weight over a run: ``sum_k |alpha(k+1) - alpha(k)|``.
+
+    What the person feels as the chair's hand changing on the stick: 0 for a constant
+    alpha, 2 for each full on/off pulse. 0 for a run of fewer than two steps.
+    """
+    a = np.asarray(alpha, dtype=float)
+    return float(np.abs(np.diff(a)).sum()) if a.size > 1 else 0.0
+
+
+def mean_intervention(u_xy: Any, uh_xy: Any) -> float:
+    """Mean over steps of the position part of ``|U(k) - U_h(k)|`` in [m].
+
+    Parameters
+    ----------
+    u_xy, uh_xy : array_like
+        (n, 2) position parts ``(x, y)`` [m] of the executed increment U and of the human's
+        U_h at each step.
+
+    Returns
+    -------
+    float
+        ``mean_k sqrt((u_x - uh_x)^2 + (u_y - uh_y)^2)``: how far, per step, the platform's
+        set point moved away from what the person asked for; 0 for an empty run.
+    """
+    d = np.asarray(u_xy, dtype=float).reshape(-1, 2) - np.asarray(uh_xy, dtype=float).reshape(-1, 2)
+    return float(np.hypot(d[:, 0], d[:, 1]).mean()) if len(d) else 0.0
 
 
 # -- tremor band ---------------------------------------------------------------------------

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from mpcshare.analysis import alpha_total_variation, mean_intervention
 from mpcshare.atomic import atomic_write_files
 from mpcshare.errors import InputError
 from mpcshare.loop import TRACE_COLUMNS, RunResult
@@ -37,43 +38,14 @@ def _finite(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
 
-def alpha_total_variation(alpha: Any) -> float:
-    """Total variation of the weight over a run: ``sum_k |alpha(k+1) - alpha(k)|``.
-
-    What the person feels as the chair's hand changing on the stick: 0 for a constant
-    alpha, 2 for each full on/off pulse. 0 for a run of fewer than two steps.
-    """
-    a = np.asarray(alpha, dtype=float)
-    return float(np.abs(np.diff(a)).sum()) if a.size > 1 else 0.0
-
-
-def mean_intervention(u_xy: Any, uh_xy: Any) -> float:
-    """Mean over steps of the position part of ``|U(k) - U_h(k)|`` in [m].
-
-    Parameters
-    ----------
-    u_xy, uh_xy : array_like
-        (n, 2) position parts ``(x, y)`` [m] of the executed increment U and of the human's
-        U_h at each step.
-
-    Returns
-    -------
-    float
-        ``mean_k sqrt((u_x - uh_x)^2 + (u_y - uh_y)^2)``: how far, per step, the platform's
-        set point moved away from what the person asked for; 0 for an empty run.
-    """
-    d = np.asarray(u_xy, dtype=float).reshape(-1, 2) - np.asarray(uh_xy, dtype=float).reshape(-1, 2)
-    return float(np.hypot(d[:, 0], d[:, 1]).mean()) if len(d) else 0.0
-
-
 def summarize(res: RunResult) -> dict[str, Any]:
     """The summary of a run (``summary.json``).
 
     ``min_clearance_m`` is the least distance from the footprint to a positive obstacle over
     the run (0 on contact); ``correction_fraction`` the fraction of steps in the correction
     phase; ``mean_alpha`` / ``max_alpha`` over all steps; ``alpha_total_variation`` and
-    ``mean_intervention_m`` as :func:`alpha_total_variation` and :func:`mean_intervention`
-    compute them.
+    ``mean_intervention_m`` as :func:`mpcshare.analysis.alpha_total_variation` and
+    :func:`mpcshare.analysis.mean_intervention` compute them.
     """
     recs = res.records
     n = len(recs)

@@ -7,14 +7,10 @@ import dataclasses
 import numpy as np
 import pytest
 
+from mpcshare.analysis import alpha_total_variation, disagreement, mean_intervention
 from mpcshare.execution import UnicycleState
 from mpcshare.loop import RunResult, StepRecord
-from mpcshare.runner import (
-    SUMMARY_KEYS,
-    alpha_total_variation,
-    mean_intervention,
-    summarize,
-)
+from mpcshare.runner import SUMMARY_KEYS, summarize
 from mpcshare.runspec import RunSpec
 from mpcshare.scenario import load_scenario
 
@@ -61,6 +57,14 @@ def test_summary_carries_both_from_the_records():
     assert s["alpha_total_variation"] == pytest.approx(0.9 + 0.9 + 0.5)
     assert s["mean_intervention_m"] == pytest.approx((0.0 + 0.05 + 0.01 + 0.0) / 4)
     assert list(s)[: len(SUMMARY_KEYS)] == list(SUMMARY_KEYS)
+
+
+def test_mean_intervention_agrees_with_the_disagreement_of_the_arbitration_study():
+    # Two methods over one trace: the summary's mean_intervention_m and analysis.disagreement.
+    res = RunSpec("paper-obstacles", mode="collaborative",
+                  overrides=("sim.t_max=15.0",)).make_loop().run()
+    assert summarize(res)["mean_intervention_m"] == pytest.approx(
+        1e-3 * disagreement(res)["disagreement_mm"], rel=1e-12, abs=1e-15)
 
 
 def test_human_alone_is_never_intervened_on():
