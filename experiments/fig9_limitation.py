@@ -154,15 +154,22 @@ def mc_table(draws: list[dict[str, float]], mc: dict[tuple[int, str], dict[str, 
     return rows
 
 
-def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]:
-    """Run everything, draw figures/fig9_limitation.png, return the README section."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    n_mc = MC_TRIALS["quick" if quick else "full"]
-    seeds = range(1) if quick else range(10)
-    workers = 1 if quick else max(1, min(2, os.cpu_count() or 1))
-    jobs = _Jobs(workers)
-    draws = mc_draws(n_mc)
+def _side(res: Any) -> str:
+    """Which side of the path a run went round C on: ``left`` or ``right``."""
+    y = res.column("y")
+    return "left" if y.max() > -y.min() else "right"
+
+
+def _goals(ss: Any) -> int:
+    return sum(s["termination"] == "goal" for s in ss)
+
+
+def _schedule(jobs: _Jobs, draws: list[dict[str, float]], seeds: range, quick: bool) -> None:
+    """Put every trial of the section on the pool.
+
+    The Monte Carlo, the ablation, the agents alone, and (in the full setting) the paper's
+    scenarios and the mu_human sweep.
+    """
     for i, d in enumerate(draws):
         jobs.add(("mc", i, "paper"), SCENARIO, "collaborative", i, PAPER + mc_overrides(d))
         jobs.add(("mc", i, "ours"), SCENARIO, "collaborative", i, FIX + mc_overrides(d))
@@ -181,17 +188,13 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
             for s in range(3):
                 jobs.add(("mu", mu, "lim", s), SCENARIO, "collaborative", s, ov)
                 jobs.add(("mu", mu, "obs", s), "paper-obstacles", "collaborative", s, ov)
-    # The figure's two runs, with their records, here while the pool works.
-    paper_res, paper_s = simulate(SCENARIO, "collaborative", 0, list(PAPER))
-    ours_res, ours_s = simulate(SCENARIO, "collaborative", 0, list(FIX))
-    clr_res, _ = simulate(SCENARIO, "collaborative", 0, list(FIX + CLEARANCE))
-    r = jobs.results()
-    mc = {(k[1], k[2]): v for k, v in r.items() if k[0] == "mc"}
 
-    def side(res) -> str:
-        y = res.column("y")
-        return "left" if y.max() > -y.min() else "right"
 
+def _draw(out: Path, draws: list[dict[str, float]], mc: dict[tuple[int, str], dict[str, Any]],
+          paper: tuple[Any, dict[str, Any]], ours: tuple[Any, dict[str, Any]]) -> None:
+    """Fig. 9: the two schemes' seed-0 runs above, their Monte Carlo outcome maps below."""
+    (paper_res, paper_s), (ours_res, ours_s) = paper, ours
+    n_mc = len(draws)
     fig = plotting.plot_runs_and_outcome_maps(
         [(f"paper's scheme (VFH, mu_h = 0, Riccati M = 1): {describe(paper_s)}", paper_res),
          (f"ours (VFH+, mu_h = 5 on the stick's direction): {describe(ours_s)}", ours_res)],
@@ -208,6 +211,35 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     )
     plotting.save_figure(fig, out / "fig9_limitation.png")
 
+
+def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]:
+    """Run everything, draw figures/fig9_limitation.png, return the README section."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    n_mc = MC_TRIALS["quick" if quick else "full"]
+    seeds = range(1) if quick else range(10)
+    workers = 1 if quick else max(1, min(2, os.cpu_count() or 1))
+    jobs = _Jobs(workers)
+    draws = mc_draws(n_mc)
+    _schedule(jobs, draws, seeds, quick)
+    # The figure's two runs, with their records, here while the pool works.
+    paper_res, paper_s = simulate(SCENARIO, "collaborative", 0, list(PAPER))
+    ours_res, ours_s = simulate(SCENARIO, "collaborative", 0, list(FIX))
+    clr_res, _ = simulate(SCENARIO, "collaborative", 0, list(FIX + CLEARANCE))
+    r = jobs.results()
+    mc = {(k[1], k[2]): v for k, v in r.items() if k[0] == "mc"}
+    _draw(out, draws, mc, (paper_res, paper_s), (ours_res, ours_s))
+    return _section(r, mc, draws, seeds, quick, (paper_res, paper_s), (ours_res, ours_s),
+                    clr_res)
+
+
+def _section(r: dict[Any, dict[str, Any]], mc: dict[tuple[int, str], dict[str, Any]],
+             draws: list[dict[str, float]], seeds: range, quick: bool,
+             paper: tuple[Any, dict[str, Any]], ours: tuple[Any, dict[str, Any]],
+             clr_res: Any) -> dict[str, Any]:
+    """The README section: claims, text and the Monte Carlo table, from the runs."""
+    (paper_res, paper_s), (ours_res, ours_s) = paper, ours
+    n_mc = len(draws)
     n_both = min(len(ours_res.records), len(clr_res.records))
     clr_shift = float(np.max(np.hypot(
         ours_res.column("x")[:n_both] - clr_res.column("x")[:n_both],
@@ -216,14 +248,11 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     n_seeds = len(seeds)
     on_seeds = "seed 0" if n_seeds == 1 else f"seeds 0-{n_seeds - 1}"
 
-    def goals(ss) -> int:
-        return sum(s["termination"] == "goal" for s in ss)
-
     falls = [draws[i]["avoid_turn"] for i in range(n_mc)
              if mc[(i, "ours")]["termination"] == "fall"]
     n_coll = sum(mc[(i, "ours")]["termination"] == "collision" for i in range(n_mc))
-    k_paper = goals(mc[(i, "paper")] for i in range(n_mc))
-    k_ours = goals(mc[(i, "ours")] for i in range(n_mc))
+    k_paper = _goals(mc[(i, "paper")] for i in range(n_mc))
+    k_ours = _goals(mc[(i, "ours")] for i in range(n_mc))
     lo_o, _ = wilson_interval(k_ours, n_mc)
     _, hi_p = wilson_interval(k_paper, n_mc)
     paper_abl, ours_abl = abl[ABLATION[0][0]], abl[ABLATION[4][0]]
@@ -232,12 +261,12 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     claims = [
         {"claim": "sec. 2.4: with the paper's scheme the ANM steers left round C, into the "
                   "danger H",
-         "measured": f"seed 0: {describe(paper_s)}, went {side(paper_res)}; "
+         "measured": f"seed 0: {describe(paper_s)}, went {_side(paper_res)}; "
                      f"{on_seeds}: {_count(paper_abl)}",
          "holds": paper_s["termination"] == "fall" and paper_s.get("hit") == "H"
-                  and side(paper_res) == "left"},
+                  and _side(paper_res) == "left"},
         {"claim": "ours (VFH+, mu_h = 5 on the stick's direction) reaches E",
-         "measured": f"seed 0: {describe(ours_s)}, went {side(ours_res)}; "
+         "measured": f"seed 0: {describe(ours_s)}, went {_side(ours_res)}; "
                      f"{on_seeds}: {_count(ours_abl)}",
          "holds": ours_s["termination"] == "goal"},
         {"claim": "the clearance constraints alone cannot keep the platform out of H "
@@ -284,7 +313,7 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
         f"{describe(r[('alone', 'anm')])}, the human alone: {describe(r[('alone', 'human')])}):",
         "",
         dict_table([{"settings": name, "outcomes": _count(abl[name]),
-                     "reached E": f"{goals(abl[name])}/{n_seeds}"} for name, _ in ABLATION],
+                     "reached E": f"{_goals(abl[name])}/{n_seeds}"} for name, _ in ABLATION],
                    cell=str),
         "",
     ]
@@ -298,10 +327,10 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
             "measured": f"human {describe(obs['human'])}, ANM {describe(obs['anm'])}, "
                         f"collaboration {describe(obs['collaborative'])} (min clearance "
                         f"{obs['collaborative']['min_clearance_m']:.3f} m); doorway "
-                        f"{goals(door)}/10",
+                        f"{_goals(door)}/10",
             "holds": (obs["human"]["termination"] == "collision" and obs["human"].get("hit") == "C"
                       and obs["anm"]["termination"] == "fall" and obs["anm"].get("hit") == "B"
-                      and obs["collaborative"]["termination"] == "goal" and goals(door) == 10),
+                      and obs["collaborative"]["termination"] == "goal" and _goals(door) == 10),
         })
         text += [
             "**How much mu_human** (stick reading; seeds 0-2 of each scenario). Too small, "
