@@ -21,6 +21,8 @@ Without ``../shared/realdata`` it says so in one line and writes nothing.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import hashlib
+import json
 import multiprocessing
 import os
 import sys
@@ -51,6 +53,9 @@ BUILDINGS = {
     "aces": "radish_aces-corrected.log.gz",
 }
 N_PAIRS = 20
+#: The predictive scheme runs the first N_PREDICTIVE pairs of each building (a trial of it
+#: costs 3-5 times the paper scheme's); the table compares it with the others on those.
+N_PREDICTIVE = 8
 SEED = 16
 BASE = "paper-doorway"
 HUMAN = {"tremor_amplitude": 0.08, "lapse_rate": 0.05, "lapse_duration": 1.0}
@@ -100,6 +105,8 @@ def jobs_for(name: str, map_yaml: Path, n: int) -> tuple[list[dict[str, Any]], l
         doc = building_doc(base, f"{name}-{i}", str(map_yaml.resolve()), start, goal, route,
                            human=HUMAN)
         for scheme in schemes():
+            if scheme == "predictive" and i >= N_PREDICTIVE:
+                continue
             d = dict(doc, scheme=scheme) if has_scheme else doc
             pred = {} if has_scheme else {"predictive": scheme == "predictive"}
             jobs.append({"doc": d, "mode": "collaborative", "seed": i, "building": name,
@@ -110,6 +117,37 @@ def jobs_for(name: str, map_yaml: Path, n: int) -> tuple[list[dict[str, Any]], l
                      "group": "human alone", "route": route,
                      "route_m": route_length(start, route)})
     return jobs, pairs
+
+
+def _key(job: dict[str, Any]) -> str:
+    """A job's identity: its scenario document, mode, seed and scheme, hashed."""
+    blob = json.dumps({k: v for k, v in job.items() if k not in ("route", "route_m")},
+                      sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()[:20]
+
+
+def run_cached(jobs: list[dict[str, Any]], store: Path) -> list[dict[str, Any]]:
+    """Run the jobs not in ``store`` (one JSON line per finished trial), in a pool; resumable."""
+    done: dict[str, dict[str, Any]] = {}
+    if store.exists():
+        for line in store.read_text().splitlines():
+            if line.strip():
+                r = json.loads(line)
+                done[r["key"]] = r
+    todo = [j for j in jobs if _key(j) not in done]
+    ctx = multiprocessing.get_context("fork")
+    from tqdm import tqdm
+
+    store.parent.mkdir(parents=True, exist_ok=True)
+    with cf.ProcessPoolExecutor(WORKERS, mp_context=ctx) as pool, open(store, "a") as f:
+        futs = {pool.submit(run_building_trial, j): _key(j) for j in todo}
+        for fut in tqdm(cf.as_completed(futs), total=len(futs), desc=NAME,
+                        disable=not sys.stderr.isatty()):
+            r = dict(fut.result(), key=futs[fut])
+            done[r["key"]] = r
+            f.write(json.dumps(r, default=str) + "\n")
+            f.flush()
+    return [done[_key(j)] for j in jobs]
 
 
 def _ci(s: dict[str, Any], key: str) -> str:
@@ -131,12 +169,7 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     for name, log in BUILDINGS.items():
         maps[name] = building_map(name, REALDATA / log)
         jobs += jobs_for(name, maps[name], n)[0]
-    ctx = multiprocessing.get_context("fork")
-    from tqdm import tqdm
-
-    with cf.ProcessPoolExecutor(WORKERS, mp_context=ctx) as pool:
-        results = list(tqdm(pool.map(run_building_trial, jobs), total=len(jobs),
-                            desc=NAME, disable=not sys.stderr.isatty()))
+    results = run_cached(jobs, RUNS / ("results-quick.jsonl" if quick else "results.jsonl"))
     groups = list(dict.fromkeys(r["group"] for r in results))
     rows, stats = [], {}
     for name in BUILDINGS:
@@ -154,14 +187,19 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
                          _ci(s, "fall"), _ci(s, "freeze"), _ci(s, "timeout"),
                          s["mean_intervention_m"], s["alpha_total_variation"], s["mean_alpha"],
                          s["min_clearance_m"]])
-    for g in groups:
-        trials = [r for r in results if r["group"] == g]
-        s = group_stats(trials)
-        stats[("all", g)] = s
-        rows.append(["**all three**", g, s["n"], _ci(s, "success"), _ci(s, "collision"),
-                     _ci(s, "fall"), _ci(s, "freeze"), _ci(s, "timeout"),
-                     s["mean_intervention_m"], s["alpha_total_variation"], s["mean_alpha"],
-                     s["min_clearance_m"]])
+    subsets = [("all", "**all three**", lambda r: True)]
+    if any(r["group"] == "predictive scheme" for r in results):
+        subsets.append((f"first {N_PREDICTIVE}", f"**all three, pairs 0-{N_PREDICTIVE - 1}**",
+                        lambda r: r["pair"] < N_PREDICTIVE))
+    for key, label, keep in subsets:
+        for g in groups:
+            trials = [r for r in results if r["group"] == g and keep(r)]
+            s = group_stats(trials)
+            stats[(key, g)] = s
+            rows.append([label, g, s["n"], _ci(s, "success"), _ci(s, "collision"),
+                         _ci(s, "fall"), _ci(s, "freeze"), _ci(s, "timeout"),
+                         s["mean_intervention_m"], s["alpha_total_variation"],
+                         s["mean_alpha"], s["min_clearance_m"]])
     elapsed = time.perf_counter() - t0
     route_m = [j["route_m"] for j in jobs if j["group"] == "human alone"]
     text = fragment(rows, groups, stats, n, len(results), elapsed, route_m, quick)
@@ -189,12 +227,17 @@ def fragment(rows, groups, stats, n, total, elapsed, route_m, quick) -> str:
         "the world (walls, furniture and whatever else the log saw), the laser is the "
         "simulated LMS200 in it. Schemes: "
         + ", ".join(scheme_groups)
-        + " (every scheme on main when the study ran), beside the human alone (alpha = 0). "
+        + " (every scheme on main when the study ran; the predictive scheme, issue 14's "
+        f"opt-in MPC, on the first {N_PREDICTIVE} pairs of each building only: its trials "
+        "cost 3-5 times the paper scheme's, so the rows 'pairs 0-"
+        f"{N_PREDICTIVE - 1}' compare every group on the same pairs), beside the human "
+        "alone (alpha = 0). "
         "Freeze: 5 s with less than 5 cm of motion away from the goal. Rates with 95 % "
         "Wilson intervals; seed i (tremor, lapses, laser noise) for pair i in every group.",
         "",
-        f"{total} trials in {elapsed:.0f} s (`nice -n 10 python experiments/study_buildings.py "
-        "figures`; maps in `runs/buildings/`).",
+        f"{total} trials; this invocation took {elapsed:.0f} s (`nice -n 10 python "
+        "experiments/study_buildings.py figures`; maps and the trials' results, resumable, "
+        "in `runs/buildings/`).",
         "",
         md_table(["building", "scheme", "trials", "success", "collision", "fall", "freeze",
                   "timeout", "mean abs(U - U_h) [m]", "alpha total variation", "mean alpha",
@@ -209,6 +252,16 @@ def fragment(rows, groups, stats, n, total, elapsed, route_m, quick) -> str:
             f" of the trials and collided in {_ci(paper, 'collision')}; the human alone "
             f"reached it in {_ci(human, 'success')} and collided in "
             f"{_ci(human, 'collision')}.",
+            "",
+        ]
+    pred = stats.get((f"first {N_PREDICTIVE}", "predictive scheme"))
+    same = stats.get((f"first {N_PREDICTIVE}", "paper scheme"))
+    if pred and same:
+        lines += [
+            f"On the pairs both ran, the predictive scheme reached the goal in "
+            f"{_ci(pred, 'success')} and collided in {_ci(pred, 'collision')} (the paper "
+            f"scheme: {_ci(same, 'success')} and {_ci(same, 'collision')}), froze in "
+            f"{_ci(pred, 'freeze')} (paper: {_ci(same, 'freeze')}).",
             "",
         ]
     for name in BUILDINGS:
