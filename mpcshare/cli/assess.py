@@ -58,9 +58,6 @@ def handle(args: argparse.Namespace) -> int:
     from mpcshare.scenario import Scenario
     from mpcshare.world.recordings import DEFAULT_PERIOD, read_recording
 
-    if args.scheme not in SCHEMES:
-        raise InputError("argument", "--scheme",
-                         f"unknown scheme {args.scheme!r} (available: {', '.join(SCHEMES)})")
     period = DEFAULT_PERIOD if args.period is None else args.period
     if not (math.isfinite(period) and period > 0):
         raise InputError("argument", "--period", f"must be > 0 [s], got {period}")
@@ -68,6 +65,9 @@ def handle(args: argparse.Namespace) -> int:
                    backend=args.backend, horizon=args.horizon)
     if "scheme" in Scenario.model_fields:  # the scenario's scheme key decides the layers
         loop = replace(spec, scheme=args.scheme).make_loop()
+    elif args.scheme not in SCHEMES:
+        raise InputError("argument", "--scheme",
+                         f"unknown scheme {args.scheme!r} (available: {', '.join(SCHEMES)})")
     elif args.scheme == "predictive":  # until then: the loop's predictive flag
         loop = Loop(spec.load(), mode=args.mode, seed=0, predictive=True)
     else:
