@@ -75,11 +75,11 @@ def _env(master, ns):
     return env
 
 
-def _run_sim(master, ns, tmp_path, *extra, scan_topic="scan"):
+def _run_sim(master, ns, tmp_path, *extra, scan_topic="scan", node_args=()):
     """Start node and sim in sim time; return (node, sim) processes."""
     master.set_param("/use_sim_time", True)
-    node = master.spawn(mpcshare_cmd("ros", "node", f"_trace:={tmp_path / 'trace.csv'}",
-                                     "_sync_wait:=1.0"),
+    node = master.spawn(mpcshare_cmd("ros", "node", *node_args,
+                                     f"_trace:={tmp_path / 'trace.csv'}", "_sync_wait:=1.0"),
                         f"node{ns.replace('/', '_')}", env=_env(master, ns))
     sim = master.spawn(mpcshare_cmd("ros", "sim", "paper-doorway", "--out",
                                     str(tmp_path / "out"), "--scan-topic", scan_topic, *extra),
@@ -87,13 +87,15 @@ def _run_sim(master, ns, tmp_path, *extra, scan_topic="scan"):
     return node, sim
 
 
+@pytest.mark.parametrize("scheme", ["paper", "predictive"])
 def test_paper_doorway_through_ros_reaches_the_goal_on_the_path_of_mpcshare_run(
-        master, ns, tmp_path):
+        master, ns, tmp_path, scheme):
     """Node and simulated robot, every message through the master, in simulated time:
-    the goal is reached as by `mpcshare run`, in the same number of periods (+/- 3), and
-    the path stays within 1 cm of the loop's (2.8 mm measured, as the core on a twist base: the
-    twist is held for the period; ~sync_wait keeps the stick and odometry ahead of the scan)."""
-    node, sim = _run_sim(master, ns, tmp_path)
+    the goal is reached as by the loop, in the same number of periods (+/- 3), and the path
+    stays within 1 cm of the loop's (measured: 2.8 mm with the paper's scheme, 0.9 mm with
+    the predictive one, as the core on a twist base: the twist is held for the period;
+    ~sync_wait keeps the stick and odometry ahead of the scan)."""
+    node, sim = _run_sim(master, ns, tmp_path, node_args=("--scheme", scheme))
     try:
         sim.wait(PATIENCE * 5)
     except subprocess.TimeoutExpired:
@@ -102,7 +104,7 @@ def test_paper_doorway_through_ros_reaches_the_goal_on_the_path_of_mpcshare_run(
         master.stop(node)
         master.set_param("/use_sim_time", False)
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
-    ref = Loop(load_scenario("paper-doorway")).run()
+    ref = Loop(load_scenario("paper-doorway"), predictive=scheme == "predictive").run()
     assert summary["termination"] == ref.termination == "goal"
     assert summary["missed"] == 0
     rows = list(csv.DictReader(open(tmp_path / "out" / "trajectory.csv")))

@@ -28,6 +28,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("scenario", nargs="?", default=None,
                    help="platform and parameters (default: ~scenario, else paper-doorway)")
     p.add_argument("--mode", choices=["collaborative", "human", "anm"], default=None)
+    p.add_argument("--scheme", default=None,
+                   help="shared-control scheme: paper (default, or ~scheme), predictive")
     p.add_argument("--set", dest="overrides", action="append", default=[],
                    metavar="KEY=VALUE", help="override a scenario value (after ~ params)")
     p.set_defaults(ros_func=_cmd_node)
@@ -60,7 +62,7 @@ def handle(args: argparse.Namespace) -> int:
 def _cmd_node(args: argparse.Namespace) -> int:
     from mpcshare.ros.node import main_node
 
-    return main_node(args.scenario, args.mode, tuple(args.overrides))
+    return main_node(args.scenario, args.mode, tuple(args.overrides), args.scheme)
 
 
 def _cmd_sim(args: argparse.Namespace) -> int:

@@ -49,10 +49,13 @@ import numpy as np
 
 from mpcshare._angles import wrap_angle
 from mpcshare.deliberative import DeliberativeLayer
+from mpcshare.errors import InputError
 from mpcshare.execution import ExecutionLayer, ExecutionOutput, UnicycleState
 from mpcshare.human import HumanInput, arc_increment, joystick_to_command
-from mpcshare.loop import MODES, StepRecord
+from mpcshare.loop import MODES, Loop, StepRecord
 from mpcshare.node.params import NodeParams
+from mpcshare.predictive import PredictiveLayer
+from mpcshare.runspec import RunSpec
 from mpcshare.safety.faults import FaultInjector
 from mpcshare.safety.guard import SafetyGuard
 from mpcshare.safety.supervisor import SafetySupervisor
@@ -60,7 +63,10 @@ from mpcshare.scenario import Scenario
 from mpcshare.sequencer import Sequencer
 from mpcshare.world.scan import LaserScan
 
-__all__ = ["NodeStatus", "SharedControlNode"]
+__all__ = ["SCHEMES", "NodeStatus", "SharedControlNode"]
+
+#: The shared-control schemes a node runs: the paper's, and issue 14's predictive one.
+SCHEMES = ("paper", "predictive")
 
 _TAU = 2.0 * math.pi
 
@@ -124,6 +130,11 @@ class SharedControlNode:
     goal : sequence of float, optional
         (3,) the ANM's destination [m, m, rad] in the odometry's frame; default the
         scenario's goal.
+    predictive : bool
+        The predictive scheme in collaborative mode, as ``Loop(..., predictive=True)``.
+    loop : Loop, optional
+        The loop whose layers to use (its scenario and mode win over the arguments); see
+        :meth:`from_spec`.
     """
 
     def __init__(
@@ -133,21 +144,27 @@ class SharedControlNode:
         params: NodeParams | None = None,
         t0: float = 0.0,
         goal: Sequence[float] | None = None,
+        predictive: bool = False,
+        loop: Loop | None = None,
     ) -> None:
         if mode not in MODES:
             raise ValueError(f"mode: must be one of {MODES}, got {mode!r}")
-        self.scenario = sc = scenario
-        self.mode = mode
+        # The loop's layers, built by the loop itself, so that every scheme's choice of
+        # layers is made in one place (its world, laser and human model go unused).
+        if loop is None:
+            loop = Loop(scenario, mode=mode, seed=0, predictive=predictive)
+        self._loop = loop
+        self.scenario = sc = loop.scenario
+        self.mode = loop.mode
         self.params = params if params is not None else NodeParams()
         self.T = sc.sim.T
-        # The loop's layers, built as the loop builds them.
-        self.deliberative = DeliberativeLayer(sc.anm, sc.mediator, sc.platform, self.T)
-        self.sequencer = Sequencer(sc.sequencer)
-        self.execution = ExecutionLayer(sc.platform, sc.controller)
-        self.injector = FaultInjector(sc.faults, self.T)
-        self.supervisor = SafetySupervisor(sc.safety, self.T)
-        self.guard = SafetyGuard(sc.safety, sc.platform, self.T, self.execution,
-                                 points_for_sequencer=sc.sequencer.clearance is not None)
+        self.deliberative: DeliberativeLayer = loop.deliberative
+        self.sequencer: Sequencer = loop.sequencer
+        self.predictive: PredictiveLayer | None = loop.predictive
+        self.execution: ExecutionLayer = loop.execution
+        self.injector: FaultInjector = loop.injector
+        self.supervisor: SafetySupervisor = loop.supervisor
+        self.guard: SafetyGuard = loop.guard
         p = self.params
         self.laser_offset = (
             float(sc.laser.mount_x if p.laser_x is None else p.laser_x),
@@ -158,15 +175,32 @@ class SharedControlNode:
         self.goal = np.asarray(sc.goal if goal is None else goal, dtype=float).reshape(3)
         self.reset()
 
+    @classmethod
+    def from_spec(cls, spec: RunSpec, scheme: str = "paper", **kw: object) -> SharedControlNode:
+        """A node on the loop of a :class:`~mpcshare.runspec.RunSpec` and a scheme.
+
+        ``scheme`` is one of :data:`SCHEMES`; once the scenario has a ``scheme`` key the
+        spec's loop decides the layers, until then "predictive" is the loop's flag. Bad
+        input is an :class:`~mpcshare.errors.InputError`, as for every entry point.
+        """
+        from dataclasses import replace as _replace
+
+        if scheme not in SCHEMES:
+            raise InputError("argument", "--scheme",
+                             f"unknown scheme {scheme!r} (available: {', '.join(SCHEMES)})")
+        if "scheme" in Scenario.model_fields:
+            loop = _replace(spec, scheme=scheme).make_loop()
+        elif scheme == "predictive":
+            loop = Loop(spec.load(), mode=spec.mode, seed=0, predictive=True)
+        else:
+            loop = spec.make_loop()
+        return cls(loop.scenario, loop.mode, loop=loop, **kw)  # type: ignore[arg-type]
+
     def reset(self, t0: float | None = None) -> None:
         """Switch-on: no inputs yet, every layer at rest, the supervisor latched."""
         if t0 is not None:
             self.t0 = float(t0)
-        self.deliberative.reset()
-        self.sequencer.reset()
-        self.injector.reset()
-        self.supervisor.reset()
-        self.guard.reset()
+        self._loop.reset()  # every layer, as the loop resets them
         self._scan: LaserScan | None = None
         self._scan_placed: LaserScan | None = None
         self._joy: HumanInput | None = None
@@ -380,11 +414,15 @@ class SharedControlNode:
         # Deliberative layer: U_c, the indices, alpha, the mediated increment.
         d = self.deliberative.step(scan, pose, u_h, self.goal, mode=self.mode)
 
-        # Sequencer: U(k) = U_h(k) + U_a(0) tracking X_m.
+        # Sequencer: U(k) = U_h(k) + U_a(0) tracking X_m (or the predictive layer's plan).
         seq_fail = "injected_failure" if self.injector.sequencer_fails(t) else None
         points = self.guard.obstacle_points(scan)
-        s = self.sequencer.step(pose, u_h, d.u_m, fail=seq_fail, obstacle_points=(
-            points if self.guard.points_for_sequencer else None))
+        if self.predictive is not None:
+            d, s = self.predictive.step(d, pose, (state.v, state.omega), (v_h, w_h), u_h,
+                                        scan, seq_fail)
+        else:
+            s = self.sequencer.step(pose, u_h, d.u_m, fail=seq_fail, obstacle_points=(
+                points if self.guard.points_for_sequencer else None))
 
         # Guard and execution: predicted from the odometry's state; a brake is the zero twist.
         g = self.guard.execute(state, s.u, points, brake=verdict.brake)

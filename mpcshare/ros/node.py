@@ -63,9 +63,9 @@ class RosSharedControl:
         self.rospy = rospy
         self.cfg = cfg
         self.Twist, self.String = Twist, String
-        sc = RunSpec(cfg.scenario, mode=cfg.mode, overrides=cfg.overrides).load()
-        self.T = sc.sim.T
-        self.core = SharedControlNode(sc, cfg.mode, cfg.node, t0=0.0)
+        spec = RunSpec(cfg.scenario, mode=cfg.mode, overrides=cfg.overrides)
+        self.core = SharedControlNode.from_spec(spec, cfg.scheme, params=cfg.node, t0=0.0)
+        self.T = self.core.T
         self.lock = threading.Lock()
         self.arrived = threading.Condition(self.lock)  # odometry or a stick sample came
         self.last_tick = -math.inf
@@ -224,13 +224,14 @@ def import_rospy() -> Any:
 
 
 def main_node(scenario: str | None, mode: str | None, overrides: tuple[str, ...],
-              name: str = "shared_control") -> int:
+              scheme: str | None = None, name: str = "shared_control") -> int:
     """Run the node until shutdown; returns the exit code."""
     rospy = import_rospy()
     rospy.init_node(name, anonymous=False)
-    cfg = config_from_params(rospy.get_param("~", {}), scenario, mode, overrides)
+    cfg = config_from_params(rospy.get_param("~", {}), scenario, mode, overrides, scheme)
     node = RosSharedControl(cfg, rospy)
     rospy.loginfo(f"shared_control: scenario {cfg.scenario}, mode {cfg.mode}, "
+                  f"scheme {cfg.scheme}, "
                   f"T = {node.T} s, tick on {cfg.tick}")
     rospy.spin()
     print(json.dumps({"ticks": node.ticks, "rejected": dict(node.core.rejected)}),

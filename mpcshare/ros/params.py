@@ -36,6 +36,7 @@ TOPICS = {
 NODE_KEYS: dict[str, Any] = {
     "scenario": "paper-doorway",
     "mode": "collaborative",
+    "scheme": "paper",  # or "predictive" (mpcshare.node.SCHEMES)
     "human_input": "joy",  # joy: sensor_msgs/Joy on topics.joy; twist: Twist on cmd_vel_human
     "tick": "scan",  # scan: tick on each scan (low latency); timer: every T
     "joy.linear_axis": 1,
@@ -86,6 +87,7 @@ class RosNodeConfig:
 
     scenario: str
     mode: str
+    scheme: str
     overrides: tuple[str, ...]
     node: NodeParams
     topics: dict[str, str] = field(default_factory=dict)
@@ -96,8 +98,8 @@ class RosNodeConfig:
 
 
 def config_from_params(private: Mapping[str, Any], scenario: str | None = None,
-                       mode: str | None = None, overrides: tuple[str, ...] = ()
-                       ) -> RosNodeConfig:
+                       mode: str | None = None, overrides: tuple[str, ...] = (),
+                       scheme: str | None = None) -> RosNodeConfig:
     """Split the private parameters into the node's keys and the scenario's overrides.
 
     ``scenario``, ``mode`` and ``overrides`` from the command line win over the parameters
@@ -105,8 +107,10 @@ def config_from_params(private: Mapping[str, Any], scenario: str | None = None,
     """
     flat = flatten(private)
     vals = {k: flat.pop(k, d) for k, d in NODE_KEYS.items()}
-    for key in ("mode", "human_input", "tick"):
+    for key in ("mode", "scheme", "human_input", "tick"):
         vals[key] = str(vals[key])
+    if scheme is not None:
+        vals["scheme"] = scheme
     choices = {"mode": ("collaborative", "human", "anm"), "human_input": ("joy", "twist"),
                "tick": ("scan", "timer")}
     if mode is not None:
@@ -141,7 +145,7 @@ def config_from_params(private: Mapping[str, Any], scenario: str | None = None,
     own = tuple(f"{k}={_toml(v)}" for k, v in sorted(flat.items()))
     return RosNodeConfig(
         scenario=str(scenario if scenario is not None else vals["scenario"]),
-        mode=vals["mode"], overrides=own + tuple(overrides), node=node,
+        mode=vals["mode"], scheme=vals["scheme"], overrides=own + tuple(overrides), node=node,
         topics={k: str(vals[f"topics.{k}"]) for k in TOPICS},
         human_input=vals["human_input"], tick=vals["tick"], trace=str(vals["trace"]),
         sync_wait=sync_wait,

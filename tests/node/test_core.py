@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mpcshare.loop import StepRecord
+from mpcshare.loop import Loop, StepRecord
 from mpcshare.node import NodeParams, SharedControlNode, SimulatedRobot, feed, run_node
 from mpcshare.runspec import RunSpec
 from mpcshare.scenario import load_scenario
@@ -22,7 +22,8 @@ from mpcshare.world.scan import LaserScan
 
 _COMPARED = [f.name for f in fields(StepRecord) if f.name not in ("clearance", "solve_us")]
 
-# The loop's pieces in use: a fault, the protective stop with the speed limit, each mode.
+# The loop's pieces in use: a fault, the protective stop with the speed limit, each mode,
+# and the predictive scheme ("predictive": collaborative through Loop(predictive=True)).
 CASES = {
     "paper-doorway": ("paper-doorway", "collaborative", []),
     "doorway-anm": ("paper-doorway", "anm", []),
@@ -33,6 +34,8 @@ CASES = {
     "doorway-stale-stick": ("paper-doorway", "collaborative",
                             ['faults=[{kind="joystick_stale", start=3.0, duration=1.0}]']),
     "obstacles": ("paper-obstacles", "collaborative", []),
+    "doorway-predictive": ("paper-doorway", "predictive", []),
+    "obstacles-predictive": ("paper-obstacles", "predictive", []),
 }
 
 
@@ -41,9 +44,12 @@ def test_node_on_an_ideal_base_reproduces_the_loop_record_for_record(case):
     """With the plant ending each period where the execution layer predicts (the loop's
     own execution), the node's records are the loop's, exactly, and the run ends alike."""
     name, mode, over = CASES[case]
+    predictive = mode == "predictive"
+    mode = "collaborative" if predictive else mode
     sc = load_scenario(name, over)
-    ref = RunSpec(sc, mode=mode, seed=3).make_loop().run()
-    got = run_node(SharedControlNode(sc, mode), SimulatedRobot(sc, seed=3, mode=mode), "ideal")
+    ref = Loop(sc, mode=mode, seed=3, predictive=predictive).run()
+    got = run_node(SharedControlNode(sc, mode, predictive=predictive),
+                   SimulatedRobot(sc, seed=3, mode=mode), "ideal")
     assert (got.termination, got.hit) == (ref.termination, ref.hit)
     assert len(got.records) == len(ref.records)
     for a, b in zip(got.records, ref.records, strict=True):
