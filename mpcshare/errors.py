@@ -21,7 +21,23 @@ class InputError(Exception):
     """
 
     def __init__(self, file: str, key: str, message: str) -> None:
-        self.file = str(file)
-        self.key = str(key)
-        self.message = " ".join(str(message).split())
+        self.file = printable(str(file))
+        self.key = printable(str(key))
+        self.message = printable(" ".join(str(message).split()))
         super().__init__(f"{self.file}: {self.key}: {self.message}")
+
+
+#: Longest file, key or message echoed in an error line, in characters.
+MAX_ECHO = 300
+
+
+def printable(text: str) -> str:
+    """``text`` safe to echo on one terminal line: control characters escaped, cut short.
+
+    A user's file name, key or value may hold a newline or an escape sequence; echoed raw it
+    would break the one-line error or drive the terminal.
+    """
+    if text.isprintable() and len(text) <= MAX_ECHO:
+        return text
+    out = "".join(ch if ch.isprintable() else ascii(ch)[1:-1] for ch in text)
+    return out if len(out) <= MAX_ECHO else out[: MAX_ECHO - 3] + "..."

@@ -6,12 +6,22 @@ frozen parameter dataclass, so a file's keys are exactly the dataclasses' fields
 input raises :class:`~mpcshare.errors.InputError` naming the file and the dotted key.
 
 ``--set KEY=VALUE`` overrides (:func:`apply_overrides`) address the same dotted keys;
-an obstacle is addressed by its id (``obstacles.C.radius=0.3``) or its index.
+an obstacle is addressed by its id (``obstacles.C.radius=0.3``) or its index; ids are
+never numbers, so the two cannot name different obstacles.
+
+Types are strict, as TOML writes them: a boolean is ``true``/``false``, not ``"yes"``; a
+count is an integer (``2``, not ``2.0``); a string is quoted; a number where a float is
+meant may be written as an integer (``t_max = 5``). Every number is finite (but a fault's
+``duration = inf``), every coordinate and length at most :data:`MAX_COORDINATE` in size,
+every other number at most :data:`MAX_MAGNITUDE`.
 """
 
 from __future__ import annotations
 
 import copy
+import datetime as dt
+import functools
+import json
 import math
 import re
 import tomllib
@@ -31,8 +41,8 @@ from mpcshare.safety.params import SafetyParams
 from mpcshare.sequencer.params import SequencerParams
 from mpcshare.sequencer.predictive.params import PredictiveParams
 from mpcshare.sim_params import SimParams
-from mpcshare.world.obstacles import Obstacle
-from mpcshare.world.params import LaserParams
+from mpcshare.world.obstacles import Obstacle, id_problem, shape_problem
+from mpcshare.world.params import MAX_COORDINATE, LaserParams
 
 Pose = tuple[float, float, float]
 
@@ -57,9 +67,24 @@ class FaultSpec:
     duration: Annotated[float, Field(gt=0)] = math.inf
 
 
-#: Largest |coordinate| of a start or goal pose in [m]: beyond, float rounding eats the
-#: centimetres that collisions are decided by.
-MAX_COORDINATE = 1e5
+#: Largest |value| of any other number in a scenario: far above every meaningful gain,
+#: weight or count, far below where products overflow.
+MAX_MAGNITUDE = 1e9
+
+#: Sections whose numbers are coordinates or lengths in [m] (or angles, time and speeds of
+#: the same size), bounded by :data:`MAX_COORDINATE`.
+_LENGTH_SECTIONS = ("start", "goal", "obstacles", "human", "platform", "laser", "sim")
+
+#: Most obstacles, faults and items of any other list in one scenario.
+MAX_OBSTACLES = 1000
+MAX_FAULTS = 100
+MAX_LIST_ITEMS = 10_000
+
+#: Largest scenario file in bytes (a scenario is a page of TOML; maps are separate files).
+MAX_FILE_BYTES = 4 << 20
+
+#: Longest ``--set KEY=VALUE`` item in characters.
+MAX_OVERRIDE_CHARS = 100_000
 
 
 def _walk_numbers(node: Any, prefix: str) -> Any:
@@ -91,14 +116,14 @@ class Scenario(BaseModel):
     platform: PlatformParams = PlatformParams()
     controller: ControllerParams = ControllerParams()
     laser: LaserParams = LaserParams()
-    obstacles: list[Obstacle] = Field(default_factory=list)
+    obstacles: list[Obstacle] = Field(default_factory=list, max_length=MAX_OBSTACLES)
     human: HumanParams = HumanParams()
     anm: ANMParams = ANMParams()
     mediator: MediatorParams = MediatorParams()
     sequencer: SequencerParams = SequencerParams()
     predictive: PredictiveParams = PredictiveParams()
     safety: SafetyParams = SafetyParams()
-    faults: list[FaultSpec] = Field(default_factory=list)
+    faults: list[FaultSpec] = Field(default_factory=list, max_length=MAX_FAULTS)
 
     _source: str = PrivateAttr(default="<memory>")
 
@@ -109,16 +134,23 @@ class Scenario(BaseModel):
                 continue  # inf: for the rest of the run
             if not math.isfinite(v):
                 raise ValueError(f"{key}: must be a finite number, got {v}")
-        for name in ("start", "goal"):
-            for i, v in enumerate(getattr(self, name)):
+            if key.split(".")[0] in _LENGTH_SECTIONS:
                 if abs(v) > MAX_COORDINATE:
-                    raise ValueError(f"{name}.{i}: |{v}| exceeds {MAX_COORDINATE:g} m")
+                    raise ValueError(f"{key}: |{v:g}| exceeds {MAX_COORDINATE:g} (m)")
+            elif abs(v) > MAX_MAGNITUDE:
+                raise ValueError(f"{key}: |{v:g}| exceeds {MAX_MAGNITUDE:g}")
         return self
 
     @model_validator(mode="after")
     def _ids_unique(self) -> Scenario:
         seen: set[str] = set()
         for i, ob in enumerate(self.obstacles):
+            problem = id_problem(ob.id)
+            if problem is not None:
+                raise ValueError(f"obstacles.{i}.id: {problem}")
+            shape = shape_problem(ob)
+            if shape is not None:
+                raise ValueError(f"obstacles.{i}.{shape[0]}: {shape[1]}")
             if ob.id in seen:
                 raise ValueError(f"obstacles.{i}.id: duplicate obstacle id {ob.id!r}")
             seen.add(ob.id)
@@ -153,11 +185,63 @@ def _format_loc(loc: tuple[Any, ...]) -> str:
 _UNION_TAGS = {"circle", "polygon", "wall", "doorway", "hole", "map"}
 
 
-def validation_to_input_error(file: str, err: ValidationError) -> InputError:
-    """Turn pydantic's first error into one ``FILE: KEY: message`` error."""
+def _raw_at(doc: Any, loc: tuple[Any, ...]) -> tuple[bool, Any]:
+    """The value at a validation error's location in the document as read, if found."""
+    node = doc
+    for part in loc:
+        if isinstance(node, dict) and part in node:
+            node = node[part]
+        elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
+            node = node[part]
+        elif isinstance(part, str) and part in _UNION_TAGS:
+            continue
+        else:
+            return False, None
+    return True, node
+
+
+def _describe_raw(value: Any) -> str | None:
+    """The message for a value no key takes, whatever its type: non-finite, a date."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return f"must be a finite number, got {value}"
+    if isinstance(value, dt.date | dt.time):
+        return f"a date or time ({value.isoformat()}) is not a value any key takes"
+    return None
+
+
+def _toml_type(value: Any) -> str:
+    for tp, name in ((bool, "a boolean"), (int, "an integer"), (float, "a float"),
+                     (str, "a string"), (list, "an array"), (dict, "a table")):
+        if isinstance(value, tp):
+            return name
+    return f"a {type(value).__name__}"
+
+
+def _short(value: Any) -> str:
+    text = repr(value) if not isinstance(value, bool) else str(value).lower()
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def validation_to_input_error(
+    file: str, err: ValidationError, doc: Any = None
+) -> InputError:
+    """Turn pydantic's first error into one ``FILE: KEY: message`` error.
+
+    ``doc``, the document as read, lets a non-finite number or a date be said as such
+    (rather than as the range or type the field wants).
+    """
     first = err.errors()[0]
-    key = _format_loc(tuple(first.get("loc", ())))
+    loc = tuple(first.get("loc", ()))
+    key = _format_loc(loc)
     msg = first.get("msg", "invalid value")
+    if doc is not None and first.get("type") not in ("extra_forbidden",
+                                                      "unexpected_keyword_argument"):
+        found, raw = _raw_at(doc, loc)
+        said = _describe_raw(raw) if found else None
+        if said is not None:
+            return InputError(file, key, said)
+        if found and str(first.get("type", "")).endswith("_type"):
+            msg = f"{msg}, got {_toml_type(raw)} {_short(raw)}"
     if first.get("type") == "unexpected_keyword_argument" or first.get("type") == "extra_forbidden":
         msg = "unknown key"
     elif first.get("type") == "missing":
@@ -177,17 +261,39 @@ def validation_to_input_error(file: str, err: ValidationError) -> InputError:
     return InputError(file, key, msg)
 
 
-def read_toml(path: str | Path) -> dict[str, Any]:
-    """Read a TOML file; an unreadable or malformed file is an :class:`InputError`."""
+def read_toml(path: str | Path, max_bytes: int = MAX_FILE_BYTES) -> dict[str, Any]:
+    """Read a TOML file; an unreadable, malformed or oversized file is an :class:`InputError`."""
+    return _parse_toml(str(path), _read_bytes(path, max_bytes))
+
+
+@functools.lru_cache(maxsize=32)
+def _read_scenario(path: str, raw: bytes) -> tuple[dict[str, Any], Scenario]:
+    """A scenario file's document and its validation, once per content (sweeps ask often).
+
+    The document is shared: callers copy it before changing it (:func:`apply_overrides`).
+    """
+    doc = _parse_toml(path, raw)
+    return doc, scenario_from_dict(doc, path)
+
+
+def _read_bytes(path: str | Path, max_bytes: int = MAX_FILE_BYTES) -> bytes:
     p = Path(path)
     try:
-        raw = p.read_bytes()
+        with p.open("rb") as f:
+            raw = f.read(max_bytes + 1)
     except FileNotFoundError:
         raise InputError(str(path), "(file)", "no such file") from None
     except IsADirectoryError:
         raise InputError(str(path), "(file)", "is a directory, not a TOML file") from None
     except OSError as e:
         raise InputError(str(path), "(file)", f"cannot read: {e.strerror}") from None
+    if len(raw) > max_bytes:
+        raise InputError(str(path), "(file)", f"larger than {max_bytes >> 20} MiB: not a "
+                         "scenario or spec file")
+    return raw
+
+
+def _parse_toml(path: str, raw: bytes) -> dict[str, Any]:
     try:
         return tomllib.loads(raw.decode("utf-8"))
     except UnicodeDecodeError:
@@ -217,6 +323,34 @@ def parse_value(text: str) -> Any:
         return text
 
 
+def list_index(items: list[Any], part: str) -> int | None:
+    """The index a dotted key's ``part`` names in a list: a number is an index, a name an id.
+
+    Obstacle ids are never numbers (:func:`mpcshare.world.obstacles.id_problem`), so the
+    two cannot disagree; None if there is no such item.
+    """
+    if part.isdigit():
+        idx = int(part)
+        return idx if idx < len(items) else None
+    for j, item in enumerate(items):
+        if isinstance(item, dict) and item.get("id") == part:
+            return j
+    return None
+
+
+def _no_item(parts: list[str], items: list[Any]) -> str:
+    what = parts[-2] if len(parts) > 1 else "items"
+    n = len(items)
+    if what == "obstacles":
+        ids = [str(it.get("id")) for it in items if isinstance(it, dict)][:8]
+        return (f"no such item: no obstacle with id or index {parts[-1]!r} (the scenario has {n}"
+                f"{': ' + ', '.join(ids) if ids else ''})")
+    if what == "faults":
+        return (f"no such item: no fault {parts[-1]!r}: the scenario has {n} fault{'s' * (n != 1)} "
+                "(faults are numbered from 0; add a [[faults]] table to the file first)")
+    return f"no such item {parts[-1]!r} (the list has {n}; items are numbered from 0)"
+
+
 def _set_dotted(doc: dict[str, Any], key: str, value: Any) -> None:
     parts = key.split(".")
     if not key or any(not p for p in parts):
@@ -226,16 +360,9 @@ def _set_dotted(doc: dict[str, Any], key: str, value: Any) -> None:
         last = i == len(parts) - 1
         where = ".".join(parts[: i + 1])
         if isinstance(node, list):
-            idx = None
-            if part.isdigit():
-                idx = int(part)
-            else:
-                for j, item in enumerate(node):
-                    if isinstance(item, dict) and item.get("id") == part:
-                        idx = j
-                        break
-            if idx is None or idx >= len(node):
-                raise InputError("--set", where, "no such item (use an index or an obstacle id)")
+            idx = list_index(node, part)
+            if idx is None:
+                raise InputError("--set", where, _no_item(parts[: i + 1], node))
             if last:
                 node[idx] = value
                 return
@@ -247,6 +374,9 @@ def _set_dotted(doc: dict[str, Any], key: str, value: Any) -> None:
             node[part] = value
             return
         if part not in node:
+            if parts[i + 1].isdigit():  # an item of a list the document does not have
+                raise InputError("--set", f"{where}.{parts[i + 1]}",
+                                 _no_item(parts[: i + 2], []))
             node[part] = {}
         node = node[part]
 
@@ -259,6 +389,9 @@ def apply_overrides(doc: dict[str, Any], overrides: list[str] | tuple[str, ...])
     """
     out = copy.deepcopy(doc)
     for item in overrides:
+        if len(item) > MAX_OVERRIDE_CHARS:
+            raise InputError("--set", item[:40] + "...",
+                             f"longer than {MAX_OVERRIDE_CHARS} characters")
         if "=" not in item:
             raise InputError("--set", item, "expected KEY=VALUE")
         key, text = item.split("=", 1)
@@ -266,12 +399,55 @@ def apply_overrides(doc: dict[str, Any], overrides: list[str] | tuple[str, ...])
     return out
 
 
+def _json_default(obj: Any) -> Any:
+    if isinstance(obj, dt.date | dt.time):
+        # No key takes a date: a table nothing accepts, said by validation_to_input_error.
+        return {"(date)": obj.isoformat()}
+    if hasattr(obj, "item"):  # numpy scalars from code
+        return obj.item()
+    raise TypeError(f"a {type(obj).__name__} is not a TOML value")
+
+
+def validate_scenario(doc: dict[str, Any]) -> Scenario:
+    """Validate a scenario document strictly (TOML's types); raises ``ValidationError``.
+
+    The document goes through JSON so that pydantic's strict mode reads arrays as the
+    tuples poses are, and accepts an integer where a float is meant (and nothing else).
+    """
+    text = json.dumps(doc, default=_json_default, allow_nan=True)
+    return Scenario.model_validate_json(text, strict=True)
+
+
+def _validate(doc: dict[str, Any], source: str) -> Scenario:
+    list_problem = _long_list(doc, "")
+    if list_problem is not None:
+        raise InputError(source, *list_problem)
+    try:
+        return validate_scenario(doc)
+    except ValidationError as e:
+        raise validation_to_input_error(source, e, doc) from None
+
+
+def _long_list(node: Any, prefix: str) -> tuple[str, str] | None:
+    if isinstance(node, list):
+        if len(node) > MAX_LIST_ITEMS:
+            return prefix.rstrip(".") or "(top)", f"at most {MAX_LIST_ITEMS} items"
+        items: Any = enumerate(node)
+    elif isinstance(node, dict):
+        items = node.items()
+    else:
+        return None
+    for k, v in items:
+        if isinstance(v, list | dict):
+            found = _long_list(v, f"{prefix}{k}.")
+            if found is not None:
+                return found
+    return None
+
+
 def scenario_from_dict(doc: dict[str, Any], source: str = "<memory>") -> Scenario:
     """Validate a scenario document; errors name ``source`` and the dotted key."""
-    try:
-        sc = Scenario.model_validate(doc)
-    except ValidationError as e:
-        raise validation_to_input_error(source, e) from None
+    sc = _validate(doc, source)
     sc._source = source
     return sc
 
@@ -294,17 +470,16 @@ def load_scenario(
         With the file and the dotted key of the first problem.
     """
     path = resolve_scenario_path(name_or_path)
-    doc = read_toml(path)
+    doc, base = _read_scenario(str(path), _read_bytes(path))
     if not overrides:
-        return scenario_from_dict(doc, str(path))
-    scenario_from_dict(doc, str(path))  # the file's own errors name the file
+        return base  # the file's own errors name the file
     doc = apply_overrides(doc, overrides)
     try:
-        Scenario.model_validate(doc)
-    except ValidationError as e:
-        err = validation_to_input_error(str(path), e)
-        raise InputError("--set", err.key, err.message) from None
-    return scenario_from_dict(doc, str(path))
+        sc = _validate(doc, str(path))
+    except InputError as e:
+        raise InputError("--set", e.key, e.message) from None
+    sc._source = str(path)
+    return sc
 
 
 def scenario_to_dict(sc: Scenario) -> dict[str, Any]:

@@ -78,7 +78,7 @@ class HumanParams:
     tremor_order: Annotated[int, Field(ge=1, le=8)] = 4
     lapse_rate: NonNeg = 0.0
     lapse_duration: NonNeg = 0.5
-    reaction_delay: NonNeg = 0.0
+    reaction_delay: Annotated[float, Field(ge=0, le=10)] = 0.0  # [s]; a buffer of delay/T
     switch_on_delay: NonNeg = 0.2
     dangers: list[Annotated[list[tuple[float, float]], Field(min_length=3)]] = field(
         default_factory=list)

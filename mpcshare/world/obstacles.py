@@ -10,12 +10,54 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import ConfigDict, Field
 
+from mpcshare.world._geometry import polygon_problem
+
 Pos = Annotated[float, Field(gt=0)]
 Point = tuple[float, float]
+
+#: Most vertices of one polygon or hole (each is an edge the laser and the world test).
+MAX_VERTICES = 1000
+
+
+def id_problem(ob_id: str) -> str | None:
+    """Why a string cannot be an obstacle id, or None.
+
+    An id names an obstacle in a dotted key (``obstacles.door.width``), where a number
+    means the obstacle's index: so an id is not empty, not a number, and has no dot, space
+    or control character.
+    """
+    if not ob_id:
+        return "an obstacle id must not be empty"
+    if ob_id.isdigit():
+        return (f"an obstacle id must not be a number ({ob_id!r}): obstacles.N addresses "
+                "the N-th obstacle, so give it a name")
+    if len(ob_id) > 64:
+        return "an obstacle id is at most 64 characters"
+    if any(ch == "." or ch.isspace() or not ch.isprintable() for ch in ob_id):
+        return f"an obstacle id has no dot, space or control character, got {ob_id!r}"
+    return None
+
+
+def shape_problem(ob: Any) -> tuple[str, str] | None:
+    """(field, why) an obstacle read from a file is not a sound shape, or None.
+
+    A polygon or hole must be simple with a positive area
+    (:func:`~mpcshare.world._geometry.polygon_problem`), a wall must have length. (Code may
+    build degenerate shapes: the world handles them; a file that does is a mistake.)
+    """
+    if isinstance(ob, Polygon | Hole):
+        problem = polygon_problem(ob.vertices)  # type: ignore[arg-type]
+        if problem is not None:
+            return "vertices", problem
+    if isinstance(ob, Wall) and tuple(ob.start) == tuple(ob.end):
+        return "end", "a wall needs two different end points (zero length)"
+    return None
+
+Vertices = Annotated[list[Point], Field(min_length=3, max_length=MAX_VERTICES)]
 
 
 @dataclass(frozen=True)
@@ -37,7 +79,7 @@ class Polygon:
 
     __pydantic_config__ = ConfigDict(extra="forbid")
     id: str
-    vertices: Annotated[list[Point], Field(min_length=3)]
+    vertices: Vertices
     type: Literal["polygon"] = "polygon"
     height: Pos = 1.0
     perceived_by_human: bool = True
@@ -119,7 +161,7 @@ class Hole:
 
     __pydantic_config__ = ConfigDict(extra="forbid")
     id: str
-    vertices: Annotated[list[Point], Field(min_length=3)]
+    vertices: Vertices
     type: Literal["hole"] = "hole"
     depth: Pos = 0.3
     perceived_by_human: bool = True
