@@ -23,14 +23,20 @@ The image's first row is the top of the map: rows are flipped on load so that ro
 
 Occupied cells are positive obstacles (for the laser and for collision); free and unknown
 cells are not. Bad files raise :class:`~mpcshare.errors.InputError` naming the YAML file
-and the key.
+and the key. Numbers are read as YAML 1.2 writes them, as ROS does (``5e-2`` is a float,
+not the string PyYAML's YAML 1.1 makes of it). An image has at most
+:data:`MAX_MAP_CELLS` pixels (checked from its header, before it is decoded), a cell is
+:data:`MIN_RESOLUTION` to :data:`MAX_RESOLUTION` wide, and the whole grid lies within
+:data:`~mpcshare.world.params.MAX_COORDINATE` of the world's origin.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import re
 import secrets
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -39,9 +45,30 @@ import numpy as np
 import yaml
 
 from mpcshare.errors import InputError
+from mpcshare.world.params import MAX_COORDINATE
 
 MapMode = Literal["trinary", "scale", "raw"]
 _MODES = ("trinary", "scale", "raw")
+
+#: Most pixels of a map image (4096 x 4096: 200 m square at 5 cm): a larger image (or a
+#: decompression bomb: a small PNG of 14000 x 14000) is refused before it is decoded.
+MAX_MAP_CELLS = 4096 * 4096
+#: Largest map image and map YAML file in bytes.
+MAX_IMAGE_BYTES = 64 << 20
+MAX_YAML_BYTES = 64 << 10
+#: Range of a map's resolution in [m] per cell.
+MIN_RESOLUTION, MAX_RESOLUTION = 1e-3, 100.0
+
+
+class _MapLoader(yaml.SafeLoader):
+    """PyYAML's safe loader with YAML 1.2 floats (``5e-2``, ``1E3``), as ROS reads them."""
+
+
+_MapLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -295,6 +322,7 @@ def _read_pgm(data: bytes, where: str) -> np.ndarray:
     w, h, maxval = (int(t) for t in toks)
     if w < 1 or h < 1:
         raise InputError(where, "image", f"PGM has no pixels ({w} x {h})")
+    _check_cells(w, h, where)
     if not 0 < maxval < 65536:
         raise InputError(where, "image", f"PGM maxval {maxval} not in 1..65535")
     n = w * h
@@ -322,16 +350,26 @@ def _read_pgm(data: bytes, where: str) -> np.ndarray:
     return vals.reshape(h, w).astype(np.uint8)
 
 
+def _check_cells(w: int, h: int, where: str) -> None:
+    if w * h > MAX_MAP_CELLS:
+        raise InputError(where, "image", f"{w} x {h} pixels: a map has at most "
+                         f"{MAX_MAP_CELLS} ({math.isqrt(MAX_MAP_CELLS)} squared)")
+
+
 def _read_image(path: Path, where: str) -> np.ndarray:
     """(rows, cols) uint8 grey values of an image file, first row at the top."""
     try:
-        data = path.read_bytes()
+        with path.open("rb") as f:
+            data = f.read(MAX_IMAGE_BYTES + 1)
     except FileNotFoundError:
         raise InputError(where, "image", f"no such image file {str(path)!r}") from None
     except IsADirectoryError:
         raise InputError(where, "image", f"{str(path)!r} is a directory, not an image") from None
     except OSError as e:
         raise InputError(where, "image", f"cannot read {str(path)!r}: {e.strerror}") from None
+    if len(data) > MAX_IMAGE_BYTES:
+        raise InputError(where, "image", f"{str(path)!r} is larger than "
+                         f"{MAX_IMAGE_BYTES >> 20} MiB")
     if data[:2] in (b"P5", b"P2"):
         return _read_pgm(data, where)
     # Any other format (PNG, BMP, ...): pillow; colours are averaged as map_server does.
@@ -340,11 +378,18 @@ def _read_image(path: Path, where: str) -> np.ndarray:
     from PIL import Image, UnidentifiedImageError
 
     try:
-        with Image.open(io.BytesIO(data)) as im:
+        with warnings.catch_warnings():  # pillow warns from 89 M pixels: ours refuses them
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            im = Image.open(io.BytesIO(data))
+        with im:
+            _check_cells(*im.size, where)  # from the header: before decoding a bomb
             im.load()
             arr = np.asarray(im.convert("RGB") if im.mode not in ("L", "1") else im.convert("L"))
     except UnidentifiedImageError:
         raise InputError(where, "image", f"{str(path)!r} is not an image (PGM, PNG, ...)") from None
+    except Image.DecompressionBombError:  # pillow's own check, at open: far above ours
+        raise InputError(where, "image", f"{str(path)!r} has more than {MAX_MAP_CELLS} "
+                         "pixels: a map has at most that many") from None
     except (OSError, ValueError) as e:
         raise InputError(where, "image", f"cannot decode {str(path)!r}: {e}") from None
     if arr.ndim == 3:
@@ -386,7 +431,12 @@ def load_map(yaml_path: str | Path) -> OccupancyGrid:
     path = Path(yaml_path)
     where = str(yaml_path)
     try:
-        text = path.read_text(encoding="utf-8")
+        with path.open("rb") as f:
+            raw = f.read(MAX_YAML_BYTES + 1)
+        if len(raw) > MAX_YAML_BYTES:
+            raise InputError(where, "(file)", f"larger than {MAX_YAML_BYTES >> 10} KiB: not a "
+                             "map YAML file")
+        text = raw.decode("utf-8")
     except FileNotFoundError:
         raise InputError(where, "(file)", "no such map file") from None
     except IsADirectoryError:
@@ -396,7 +446,7 @@ def load_map(yaml_path: str | Path) -> OccupancyGrid:
     except OSError as e:
         raise InputError(where, "(file)", f"cannot read: {e.strerror}") from None
     try:
-        doc = yaml.safe_load(text)
+        doc = yaml.load(text, Loader=_MapLoader)  # noqa: S506 (a SafeLoader)
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         at = f" at line {mark.line + 1}" if mark is not None else ""
@@ -412,6 +462,9 @@ def load_map(yaml_path: str | Path) -> OccupancyGrid:
     resolution = _number(doc, "resolution", where)
     if resolution <= 0:
         raise InputError(where, "resolution", f"must be > 0 [m/cell], got {resolution}")
+    if not MIN_RESOLUTION <= resolution <= MAX_RESOLUTION:
+        raise InputError(where, "resolution", f"must be in [{MIN_RESOLUTION:g}, "
+                         f"{MAX_RESOLUTION:g}] m per cell, got {resolution:g}")
     if "origin" not in doc:
         raise InputError(where, "origin", "missing required key")
     origin = doc["origin"]
@@ -422,6 +475,9 @@ def load_map(yaml_path: str | Path) -> OccupancyGrid:
         or not all(math.isfinite(v) for v in origin)
     ):
         raise InputError(where, "origin", f"must be [x, y, yaw] (3 numbers), got {origin!r}")
+    if max(abs(v) for v in origin) > MAX_COORDINATE:
+        raise InputError(where, "origin", f"each of x, y, yaw at most {MAX_COORDINATE:g} in "
+                         f"size, got {origin!r}")
     occ_t = _number(doc, "occupied_thresh", where)
     free_t = _number(doc, "free_thresh", where)
     for key, val in (("occupied_thresh", occ_t), ("free_thresh", free_t)):
@@ -442,6 +498,10 @@ def load_map(yaml_path: str | Path) -> OccupancyGrid:
     if not img_path.is_absolute():
         img_path = path.parent / img_path
     pixels = _read_image(img_path, where)
+    extent = resolution * max(pixels.shape)
+    if max(abs(origin[0]), abs(origin[1])) + math.sqrt(2) * extent > MAX_COORDINATE:
+        raise InputError(where, "resolution", f"the map ({extent:g} m across from origin "
+                         f"{origin[:2]}) reaches beyond {MAX_COORDINATE:g} m")
     return OccupancyGrid(
         pixels=np.flipud(pixels),
         resolution=resolution,
