@@ -34,9 +34,17 @@ have the same ``n``, and sample ``i`` takes the ``i``-th draw of every key (unif
 ``numpy.random.default_rng(sample_seed)``. The same seeds run in every cell (common random
 numbers across cells).
 
+A spec expands into at most ``max_trials`` trials (default :data:`MAX_TRIALS`; a spec may
+raise it up to :data:`HARD_MAX_TRIALS`, beyond which the trial list does not fit in memory):
+the count is taken from the sizes before anything is built or validated. Each swept value is
+validated alone, then every pair of values of two swept keys (or a grid value and a random
+sample) together; a clash of three or more swept keys that no pair shows is reported by the
+trial that meets it (a failed row naming the key).
+
 A hidden key ``trial = "module:function"`` replaces the trial function. It is for tests and
 benchmarks (:mod:`mpcshare.sweep.testing`), not for studies: the default, the real closed
-loop, is ``mpcshare.runner:run_trial``.
+loop, is ``mpcshare.runner:run_trial``. Only functions of this package's modules may be named
+(``mpcshare.``...), so a spec file cannot make a sweep import arbitrary code.
 """
 
 from __future__ import annotations
@@ -69,7 +77,11 @@ from mpcshare.scenario import (
 #: The trial function a spec runs unless it names another (``module:function``).
 DEFAULT_TRIAL = "mpcshare.runner:run_trial"
 
-_TRIAL_RE = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
+_TRIAL_RE = re.compile(r"^mpcshare(\.[A-Za-z_]\w*)*:[A-Za-z]\w*$")
+
+#: Default and largest number of trials of one spec (``max_trials`` raises the first).
+MAX_TRIALS = 100_000
+HARD_MAX_TRIALS = 1_000_000
 _RANGE_KEYS = frozenset({"low", "high", "n", "log"})
 
 
@@ -109,6 +121,7 @@ class SweepFile(BaseModel):
     grid: dict[str, Any] = Field(default_factory=dict)
     random: dict[str, Any] = Field(default_factory=dict)
     trial: str | None = None
+    max_trials: int = Field(default=MAX_TRIALS, ge=1, le=HARD_MAX_TRIALS)
 
 
 @dataclass(frozen=True)
@@ -541,6 +554,8 @@ def spec_from_dict(
     if isinstance(raw.seeds, int):
         if raw.seeds < 1:
             raise InputError(file, "seeds", "a count of seeds must be at least 1")
+        if raw.seeds * len(raw.modes) > raw.max_trials:
+            raise InputError(file, "seeds", _too_many(raw.seeds * len(raw.modes), raw.max_trials))
         base = raw.seed_base or 0
         seeds = tuple(range(base, base + raw.seeds))
     else:
@@ -554,7 +569,8 @@ def spec_from_dict(
     if any(s < 0 for s in seeds):
         raise InputError(file, "seeds", "seeds must be >= 0")
     if raw.trial is not None and not _TRIAL_RE.match(raw.trial):
-        raise InputError(file, "trial", "expected module:function")
+        raise InputError(file, "trial", "expected module:function, a trial function of this "
+                         "package (mpcshare.MODULE:function)")
 
     # [set]
     if isinstance(raw.set, list):
@@ -615,7 +631,13 @@ def spec_from_dict(
         raise InputError(file, f"random.{k}.n",
                          "[random] keys are sampled jointly: give every range the same n")
 
+    n_samples = next(iter(ns)) if ns else 1
+    n_trials = math.prod(len(v) for v in grid.values()) * n_samples * len(raw.modes) * len(seeds)
+    if n_trials > raw.max_trials:
+        raise InputError(file, "max_trials", _too_many(n_trials, raw.max_trials))
+
     _check_disjoint(file, {"set": fixed, "grid": grid, "random": random})
+    _check_aliases(file, ref, {"set": fixed, "grid": grid, "random": random})
 
     # Scenario keys: the fixed set once, each grid value once, each range's ends once.
     owners = {**dict.fromkeys(fixed, "set"), **dict.fromkeys(grid, "grid"),
@@ -660,11 +682,55 @@ def spec_from_dict(
         trial=raw.trial or DEFAULT_TRIAL,
         description=raw.description,
     )
-    # Combinations: values valid alone may clash together, so check every cell once.
-    if len(sweep.swept_keys) > 1:
-        for cell in sweep.cells():
-            _validate_overrides(file, ref, fixed_items, cell, owners)
+    # Combinations: values valid alone may clash together; check every pair of factors.
+    for cell in _pairs(grid, sweep.samples if random else ()):
+        _validate_overrides(file, ref, fixed_items, cell, owners)
     return sweep
+
+
+def _too_many(n: int, limit: int) -> str:
+    return (f"the spec expands to {n:,} trials, above the limit of {limit:,} (give "
+            f"max_trials = N to run more, at most {HARD_MAX_TRIALS:,})")
+
+
+def _pairs(
+    grid: dict[str, tuple[Any, ...]], samples: tuple[dict[str, float], ...]
+) -> Iterator[dict[str, Any]]:
+    """Every pair of values of two factors (grid keys, and the random samples as one).
+
+    A cell is the product of all factors; two values that clash do so in every cell that
+    holds both, so the pairs find each two-way clash in far fewer validations than cells.
+    """
+    factors: list[list[dict[str, Any]]] = [[{k: v} for v in vals]
+                                           for k, vals in sorted(grid.items())]
+    if samples:
+        factors.append([dict(s) for s in samples])
+    for a, b in itertools.combinations(range(len(factors)), 2):
+        for va in factors[a]:
+            for vb in factors[b]:
+                yield {**va, **vb}
+    if len(factors) == 1 and samples:  # samples are joint: each is a combination itself
+        yield from (dict(s) for s in samples if len(s) > 1)
+
+
+def _check_aliases(file: str, ref: str, sections: dict[str, dict[str, Any]]) -> None:
+    """Two keys that name one field (``obstacles.door.width`` and ``obstacles.0.width``).
+
+    Each key is put in one form (list items by index) before keys are compared.
+    """
+    doc = read_toml(ref if Path(ref).is_file() else builtin_scenarios()[ref])
+    owner: dict[str, str] = {}
+    for section, keys in sections.items():
+        for key in keys:
+            form = _index_form(doc, key)
+            for other_form, other in owner.items():
+                same = form == other_form
+                inside = form.startswith(other_form + ".") or other_form.startswith(form + ".")
+                if same or inside:
+                    rel = "the same field as" if same else "overlaps"
+                    raise InputError(file, f"{section}.{key}",
+                                     f"{rel} {other} ({form}): set each field once")
+            owner[form] = f"{section}.{key}"
 
 
 def load_spec(path: str | Path) -> Sweep:
