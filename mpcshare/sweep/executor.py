@@ -21,14 +21,17 @@ import socket
 import sys
 import time
 import traceback
-from collections.abc import Callable, Collection, Iterator, Sequence
+from collections.abc import Callable, Collection, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 from mpcshare.errors import InputError
 from mpcshare.runspec import RunSpec
 from mpcshare.sweep.spec import Sweep, Trial
-from mpcshare.sweep.store import Store, provenance, utc_now
+from mpcshare.sweep.store import Store, claim_owner, provenance, utc_now
+
+#: Seconds between looks at trials another sweep on the same store holds.
+CLAIM_POLL_S = 0.5
 
 #: A trial function: one run's summary from its :class:`~mpcshare.runspec.RunSpec`.
 TrialFn = Callable[[RunSpec], dict[str, Any]]
@@ -79,6 +82,8 @@ class SweepReport:
         Trials run now that raised.
     wall_time_s : float
         Elapsed time in [s].
+    elsewhere : int
+        Trials another sweep on the same store ran while this one ran (claimed there).
     not_run : int
         Trials neither skipped nor run (the executor broke, or the sweep was interrupted).
     failures : list of (Trial, str)
@@ -95,6 +100,7 @@ class SweepReport:
     failed: int = 0
     wall_time_s: float = 0.0
     not_run: int = 0
+    elsewhere: int = 0
     failures: list[tuple[Trial, str]] = field(default_factory=list)
     broken: str | None = None
     in_flight: list[Trial] = field(default_factory=list)
@@ -104,6 +110,8 @@ class SweepReport:
         rate = f" ({self.run / self.wall_time_s:.1f} trials/s)" if self.run and \
             self.wall_time_s > 0 else ""
         tail = f", {self.not_run} not run" if self.not_run else ""
+        if self.elsewhere:
+            tail += f", {self.elsewhere} run by another sweep on the store"
         return (f"{self.total} trials: {self.run} run, {self.skipped} skipped, "
                 f"{self.failed} failed{tail} in {self.wall_time_s:.1f} s{rate}")
 
@@ -388,13 +396,35 @@ def run_sweep(
         if report.failed:
             bar.set_postfix(failed=report.failed, refresh=False)
 
+    owner, since = claim_owner(), utc_now()
+    busy: list[Trial] = []
+
+    def claimed(trials: list[Trial]) -> Iterator[Trial]:
+        # Each trial is claimed as it is about to be submitted, so two sweeps on one store
+        # share the work; one held by another live sweep is left for later.
+        for t in trials:
+            state = store.claim(t.key, owner, since)
+            if state == "mine":
+                yield t
+            elif state == "done":
+                report.elsewhere += 1
+                bar.update(1)
+            else:
+                busy.append(t)
+
     bar = _progress_bar(len(todo), progress)
     try:
-        if executor is None:
-            for t in todo:
-                commit(execute_trial(fn, t.key, t.run_spec()))
-        else:
-            _run_on(executor, fn, todo, commit, max_in_flight or len(todo) or 1)
+        batch = todo
+        while batch:
+            busy.clear()
+            if executor is None:
+                for t in claimed(batch):
+                    commit(execute_trial(fn, t.key, t.run_spec()))
+            else:
+                _run_on(executor, fn, claimed(batch), commit, max_in_flight or len(todo) or 1)
+            batch = list(busy)
+            if batch:  # held by another sweep: wait for it to finish them (or to die)
+                time.sleep(CLAIM_POLL_S)
     except _Broken as e:
         # A worker died (a crash in native code, the OOM killer): which trial killed it is
         # unknown, so nothing is recorded for the trials in flight; a rerun resumes.
@@ -402,7 +432,9 @@ def run_sweep(
         report.in_flight = e.in_flight
     finally:
         bar.close()
-        report.not_run = len(todo) - report.run
+        with contextlib.suppress(InputError):
+            store.release(owner)
+        report.not_run = len(todo) - report.run - report.elsewhere
         report.wall_time_s = time.perf_counter() - t0
     return report
 
@@ -418,7 +450,7 @@ class _Broken(Exception):
 def _run_on(
     executor: cf.Executor,
     fn: TrialFn,
-    todo: list[Trial],
+    todo: Iterable[Trial],
     commit: Callable[[TrialResult], None],
     window: int,
 ) -> None:
@@ -496,6 +528,7 @@ def run_sweep_on_pool(
         assert total is not None
         total.run += r.run
         total.failed += r.failed
+        total.elsewhere += r.elsewhere
         total.failures.extend(r.failures)
 
     while True:
@@ -531,6 +564,6 @@ def run_sweep_on_pool(
         if blind >= MAX_BLIND_RESTARTS:
             total.broken = rep.broken
             break
-    total.not_run = total.total - total.skipped - total.run
+    total.not_run = total.total - total.skipped - total.run - total.elsewhere
     total.wall_time_s = time.perf_counter() - t0
     return total

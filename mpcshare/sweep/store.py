@@ -15,9 +15,16 @@ Tables
     Each spec run into the store: its hash, file, canonical JSON and trial count.
 ``spec_trials``
     Which trial keys each spec contains (a trial can belong to several specs: it is run once).
+``claims``
+    The trials a running sweep has taken (``trial_key``, ``owner`` as host:pid:token,
+    ``claimed``): two sweeps on one store run each trial once. A claim whose process is
+    gone (same host) is stale and taken over.
 
 The database is in WAL mode; every write is one transaction, so a killed sweep leaves only
-whole rows. Booleans are stored as 0 / 1.
+whole rows. Columns are added inside the write transaction after reading the table anew, so
+two sweeps can add the same column. A store is checked (``PRAGMA integrity_check``) when it is
+opened: a corrupt file is an error, never a store whose trials look done. ``export`` opens
+it read-only. Booleans are stored as 0 / 1.
 """
 
 from __future__ import annotations
@@ -27,6 +34,8 @@ import csv
 import json
 import math
 import os
+import secrets
+import socket
 import sqlite3
 import subprocess
 import sys
@@ -92,6 +101,9 @@ SUMMARY_COLUMNS: tuple[tuple[str, str], ...] = (
     ("sequencer_fallbacks", "INTEGER"),
     ("sequencer_solve_us_median", "REAL"),
     ("sequencer_solve_us_p99", "REAL"),
+    ("hit", "TEXT"),
+    ("fault", "TEXT"),
+    ("protective_stops", "INTEGER"),
 )
 
 #: Summary keys that repeat a trial column: the trial's own value is kept.
@@ -203,6 +215,63 @@ def _q(name: str) -> str:
     return '"' + name.replace('"', '""') + '"'
 
 
+def _db_message(e: sqlite3.Error) -> str:
+    text = str(e)
+    if "not a database" in text:
+        return "not a sweep store (not an SQLite file)"
+    if "malformed" in text or "corrupt" in text:
+        return f"the SQLite file is corrupt ({text}): restore it from a copy or start a new store"
+    return text
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _owner_alive(owner: str) -> bool:
+    """Whether the sweep that holds a claim (``host:pid:token``) may still be running."""
+    host, _, rest = owner.partition(":")
+    pid_text = rest.partition(":")[0]
+    if host != socket.gethostname() or not pid_text.isdigit():
+        return True  # another machine's sweep: cannot tell, so it is not taken
+    pid = int(pid_text)
+    if pid == os.getpid():
+        return False  # this process: a claim left by an earlier sweep here
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def claim_owner() -> str:
+    """A fresh claim owner for one sweep of this process (``host:pid:token``)."""
+    return f"{socket.gethostname()}:{os.getpid()}:{secrets.token_hex(4)}"
+
+
+def check_csv_target(out: str | Path) -> None:
+    """Refuse a CSV target that cannot be written, before any long work.
+
+    Raises
+    ------
+    InputError
+        If it is a folder, its folder cannot be made, or the folder is not writable.
+    """
+    dest = Path(out)
+    if str(out) == "" or dest.is_dir():
+        raise InputError(str(out), "--csv", "is a directory, not a CSV file name")
+    try:
+        dest.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputError(str(out), "--csv", f"cannot create its folder: {e.strerror}") from None
+    if not os.access(dest.parent, os.W_OK | os.X_OK):
+        raise InputError(str(out), "--csv", "its folder is not writable")
+
+
 class Store:
     """A sweep store: an SQLite file, opened in WAL mode.
 
@@ -222,21 +291,62 @@ class Store:
 
     def __init__(self, path: str | Path, create: bool = True) -> None:
         self.path = Path(path)
+        self.readonly = not create
+        where = str(path)
         if not create and not self.path.is_file():
-            raise InputError(str(path), "(store)", "no such sweep store")
+            raise InputError(where, "(store)", "no such sweep store")
+        if self.path.exists() and not self.path.is_file():
+            raise InputError(where, "(store)", "is a directory, not an SQLite file")
         if create:
-            if self.path.exists() and not self.path.is_file():
-                raise InputError(str(path), "(store)", "is a directory, not an SQLite file")
-            self.path.parent.mkdir(parents=True, exist_ok=True)
+            try:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+            except OSError as e:
+                raise InputError(where, "(store)",
+                                 f"cannot create its folder: {e.strerror}") from None
         try:
-            self.conn = sqlite3.connect(self.path, isolation_level=None, timeout=60.0)
-            self.conn.execute("PRAGMA journal_mode=WAL")
-            self.conn.execute("PRAGMA synchronous=NORMAL")
+            if create:
+                self.conn = sqlite3.connect(self.path, isolation_level=None, timeout=60.0)
+            else:  # export: never write into the file read
+                uri = f"{self.path.resolve().as_uri()}?mode=ro"
+                self.conn = sqlite3.connect(uri, uri=True, isolation_level=None, timeout=60.0)
+        except sqlite3.Error as e:
+            raise InputError(where, "(store)", f"cannot open: {e}") from None
+        try:
             self.conn.execute("PRAGMA busy_timeout=60000")
-            self._create()
+            self._check_integrity()
+            if create:
+                self.conn.execute("PRAGMA journal_mode=WAL")
+                self.conn.execute("PRAGMA synchronous=NORMAL")
+                self._create()
+            else:
+                self._check_schema()
+            self._columns = self._read_columns()
         except sqlite3.DatabaseError as e:
-            raise InputError(str(path), "(store)", f"not a sweep store: {e}") from None
-        self._columns = self._read_columns()
+            self.conn.close()
+            raise InputError(where, "(store)", _db_message(e)) from None
+        except InputError:
+            self.conn.close()
+            raise
+
+    def _check_integrity(self) -> None:
+        rows = self.conn.execute("PRAGMA integrity_check").fetchall()
+        if [tuple(r) for r in rows] != [("ok",)]:
+            first = str(rows[0][0]) if rows else "no answer"
+            raise InputError(str(self.path), "(store)",
+                             f"the SQLite file is corrupt ({first}): restore it from a copy "
+                             "or start a new store; no trial is skipped on its word")
+
+    def _check_schema(self) -> None:
+        tables = {r[0] for r in self.conn.execute(
+            "SELECT name FROM sqlite_master WHERE type = 'table'")}
+        if not {"trials", "meta", "specs", "spec_trials"} <= tables:
+            raise InputError(str(self.path), "(store)",
+                             "not a sweep store (no trials table): written by `mpcshare sweep`?")
+        row = self.conn.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone()
+        if row is None or row[0] != SCHEMA_VERSION:
+            raise InputError(str(self.path), "(store)",
+                             f"store schema {row[0] if row else 'missing'}, this version reads "
+                             f"{SCHEMA_VERSION}")
 
     # -- schema -------------------------------------------------------------------------
     def _create(self) -> None:
@@ -254,6 +364,8 @@ class Store:
                 "PRIMARY KEY (spec_hash, trial_key))"
             )
             self.conn.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
+            self.conn.execute("CREATE TABLE IF NOT EXISTS claims (trial_key TEXT PRIMARY KEY, "
+                              "owner TEXT NOT NULL, claimed TEXT)")
             self.conn.execute("INSERT OR IGNORE INTO meta VALUES ('schema', ?)", (SCHEMA_VERSION,))
             self.conn.execute("CREATE INDEX IF NOT EXISTS trials_spec ON trials (spec_hash)")
         (schema,) = self.conn.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone()
@@ -265,7 +377,13 @@ class Store:
         return [r[1] for r in self.conn.execute("PRAGMA table_info(trials)")]
 
     def _ensure_columns(self, names: Sequence[str]) -> None:
-        """Add a column per new name (inside the caller's transaction)."""
+        """Add a column per new name (inside the caller's transaction).
+
+        The columns are read anew first: another sweep on the same store may have added
+        one since this store was opened (the transaction's lock keeps it from racing).
+        """
+        if any(name not in self._columns for name in names):
+            self._columns = self._read_columns()
         known = {c.lower(): c for c in self._columns}
         for name in names:
             if name in self._columns:
@@ -285,14 +403,54 @@ class Store:
 
     @contextlib.contextmanager
     def transaction(self) -> Iterator[sqlite3.Connection]:
-        """One write transaction (``BEGIN IMMEDIATE`` ... ``COMMIT``, rolled back on error)."""
-        self.conn.execute("BEGIN IMMEDIATE")
+        """One write transaction (``BEGIN IMMEDIATE`` ... ``COMMIT``, rolled back on error).
+
+        An SQLite failure (a full disk, a file gone corrupt) becomes an :class:`InputError`
+        naming the store: the rows committed before it are kept, and a rerun resumes.
+        """
         try:
-            yield self.conn
-        except BaseException:
-            self.conn.execute("ROLLBACK")
-            raise
-        self.conn.execute("COMMIT")
+            self.conn.execute("BEGIN IMMEDIATE")
+            try:
+                yield self.conn
+            except BaseException:
+                with contextlib.suppress(sqlite3.Error):
+                    self.conn.execute("ROLLBACK")
+                raise
+            self.conn.execute("COMMIT")
+        except sqlite3.DatabaseError as e:
+            with contextlib.suppress(sqlite3.Error):
+                if self.conn.in_transaction:
+                    self.conn.execute("ROLLBACK")
+            raise InputError(str(self.path), "(store)",
+                             f"cannot write: {_db_message(e)}; the rows committed so far are "
+                             "kept (run again to resume)") from None
+
+    # -- claims -------------------------------------------------------------------------
+    def claim(self, key: str, owner: str, since: str) -> str:
+        """Take a trial for ``owner``: ``"mine"``, ``"done"`` (a row says so) or ``"busy"``.
+
+        ``done`` is an ``ok`` row, or a ``failed`` one finished after ``since`` (another
+        sweep ran it meanwhile: it is not run twice). ``busy``: another live sweep holds it.
+        """
+        with self.transaction() as c:
+            row = c.execute("SELECT status, finished FROM trials WHERE trial_key = ?",
+                            (key,)).fetchone()
+            if row is not None and (row[0] == "ok" or (row[1] or "") > since):
+                return "done"
+            held = c.execute("SELECT owner FROM claims WHERE trial_key = ?", (key,)).fetchone()
+            if held is not None and held[0] != owner and _owner_alive(held[0]):
+                return "busy"
+            c.execute("INSERT OR REPLACE INTO claims VALUES (?, ?, ?)", (key, owner, utc_now()))
+        return "mine"
+
+    def release(self, owner: str, keys: Sequence[str] | None = None) -> None:
+        """Drop ``owner``'s claims (all, or on these keys)."""
+        with self.transaction() as c:
+            if keys is None:
+                c.execute("DELETE FROM claims WHERE owner = ?", (owner,))
+            else:
+                c.executemany("DELETE FROM claims WHERE owner = ? AND trial_key = ?",
+                              [(owner, k) for k in keys])
 
     # -- writing ------------------------------------------------------------------------
     def add_spec(self, sweep: Sweep, trials: Sequence[Trial]) -> None:
@@ -367,6 +525,8 @@ class Store:
             marks = ", ".join("?" for _ in names)
             c.execute(f"INSERT OR REPLACE INTO trials ({cols}) VALUES ({marks})",
                       [_sql_value(row[n]) for n in names])
+            if not self.readonly:
+                c.execute("DELETE FROM claims WHERE trial_key = ?", (trial.key,))
 
     # -- reading ------------------------------------------------------------------------
     def rows(self, spec_hash: str | None = None) -> Iterator[dict[str, Any]]:
@@ -401,20 +561,26 @@ class Store:
         spec_hash : str, optional
             Only the trials of this spec.
         """
+        self._columns = self._read_columns()  # another sweep may have added some
         if out is None:
             return self._write_csv(sys.stdout, spec_hash)
         dest = Path(out)
-        if dest.is_dir():
-            raise InputError(str(out), "--csv", "is a directory")
+        check_csv_target(out)
         try:
-            dest.parent.mkdir(parents=True, exist_ok=True)
             fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
+            os.fchmod(fd, 0o666 & ~_umask())  # the mode open() gives, not mkstemp's 0600
         except OSError as e:
             raise InputError(str(out), "--csv", f"cannot write: {e.strerror}") from None
         try:
             with os.fdopen(fd, "w", newline="", encoding="utf-8") as f:
                 n = self._write_csv(f, spec_hash)
+                f.flush()
+                os.fsync(f.fileno())
             os.replace(tmp, dest)
+        except OSError as e:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            raise InputError(str(out), "--csv", f"cannot write: {e.strerror}") from None
         except BaseException:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
