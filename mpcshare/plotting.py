@@ -271,13 +271,22 @@ def animate_run(res: RunResult, path: str | Path, every: int = 2, fps: int = 15)
 
     anim = FuncAnimation(fig, update, frames=frames, blit=False)
     path = Path(path)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    fd, name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    tmp = Path(name)  # a fresh name: two runs into one folder never share a temporary GIF
     try:
         anim.save(tmp, writer=PillowWriter(fps=fps))
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
         plt.close(fig)
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 # -- studies (experiments/study_*.py) ---------------------------------------------------------

@@ -77,3 +77,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
+    except ValueError as e:
+        if "null byte" not in str(e):
+            raise  # a bug, not bad input: its traceback is wanted
+        print("error: argument: (path): a path cannot hold a NUL character", file=sys.stderr)
+        return 2
+    except OSError as e:  # the system refused a path or a write no check foresaw: one line
+        where = e.filename if isinstance(e.filename, str) else "(system)"
+        print(f"error: {InputError(where[:200], '(os)', e.strerror or str(e))}",
+              file=sys.stderr)
+        return 2

@@ -25,15 +25,21 @@ def handle(args: argparse.Namespace) -> int:
     from mpcshare.atomic import atomic_write_text
     from mpcshare.bench import SECTIONS, format_table, run_sections
     from mpcshare.errors import InputError
+    from mpcshare.targets import check_file, write_error
 
     wanted = args.only or list(SECTIONS)
     for w in wanted:
         if w not in SECTIONS:
             raise InputError("argument", "--only", f"unknown section {w!r} ({', '.join(SECTIONS)})")
+    if args.json is not None:  # before the bench, not after it
+        check_file(args.json, "--json", create_folder=False)
     rows = run_sections(wanted, bool(args.quick))
     print(f"# mpcshare bench ({platform.node()}, {os.cpu_count()} cores,"
           f" python {platform.python_version()}{', quick' if args.quick else ''})")
     print(format_table(rows))
-    if args.json:
-        atomic_write_text(args.json, json.dumps(rows, indent=2) + "\n")
+    if args.json is not None:
+        try:
+            atomic_write_text(args.json, json.dumps(rows, indent=2) + "\n")
+        except OSError as e:
+            raise write_error(args.json, "--json", e) from None
     return 0

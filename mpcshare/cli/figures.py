@@ -47,23 +47,28 @@ def load_experiment(path: Path) -> Any:
 
 def handle(args: argparse.Namespace) -> int:
     """Run every ``experiments/fig*.py`` and write figures/README.md."""
+    from mpcshare.targets import check_folder, write_error
+
     exp_dir = find_experiments_dir()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     scripts = sorted(exp_dir.glob("fig*.py"))
     if args.only:
         scripts = [p for p in scripts if any(o in p.stem for o in args.only)]
         if not scripts:
             raise InputError("argument", "--only", f"no experiment matches {args.only}")
+    out = check_folder(args.out, "--out")  # before minutes of runs, and before creating it
     quick = bool(getattr(args, "quick", False))
     sections = []
     t0 = time.perf_counter()
-    for p in scripts:
-        t1 = time.perf_counter()
-        section = load_experiment(p).main(out, quick=quick)
-        print(f"{p.stem}: {time.perf_counter() - t1:.1f} s", file=sys.stderr)
-        if section:
-            sections.append(section)
-    load_experiment(exp_dir / "report.py").write_readme(out, sections, quick=quick)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        for p in scripts:
+            t1 = time.perf_counter()
+            section = load_experiment(p).main(out, quick=quick)
+            print(f"{p.stem}: {time.perf_counter() - t1:.1f} s", file=sys.stderr)
+            if section:
+                sections.append(section)
+        load_experiment(exp_dir / "report.py").write_readme(out, sections, quick=quick)
+    except OSError as e:  # a full disk: each file is written whole or not at all
+        raise write_error(out, "--out", e) from None
     print(f"figures written to {out}/ in {time.perf_counter() - t0:.1f} s")
     return 0

@@ -16,11 +16,13 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 
 def handle(args: argparse.Namespace) -> int:
-    """Re-run a recorded session; write run's outputs."""
+    """Re-run a recorded session; write run's outputs. Exit 1 if it differs from the recording."""
     from mpcshare.cli._common import write_run_outputs
     from mpcshare.drive.record import compare_traces, read_session, replay_session
     from mpcshare.runner import describe, trace_csv
+    from mpcshare.targets import check_folder
 
+    check_folder(args.out, "--out")
     session = read_session(args.file)
     res, summary = replay_session(session, str(args.file))
     write_run_outputs(args.out, res, summary)
@@ -38,4 +40,5 @@ def handle(args: argparse.Namespace) -> int:
               f"(recorded with mpcshare {session.header.get('mpcshare_version')})",
               file=sys.stderr)
         print(f"{head}; outputs in {args.out}")
+        return 1  # an outcome, not bad input: the recording and this code disagree
     return 0

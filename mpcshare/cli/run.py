@@ -21,13 +21,23 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 def handle(args: argparse.Namespace) -> int:
     """One run, its trace and summary; a collision is an outcome (exit 0)."""
     from mpcshare.runner import describe, simulate
+    from mpcshare.targets import check_folder, write_error
 
+    check_folder(args.out, "--out")  # before the run, not after it
     res, summary = simulate(run_spec(args))
+    gif = Path(args.out) / "run.gif"
+    try:  # a GIF of an earlier run must not sit beside this run's outputs
+        gif.unlink(missing_ok=True)
+    except OSError as e:
+        raise write_error(gif, "--out", e) from None
     write_run_outputs(args.out, res, summary)
     if getattr(args, "animate", False):
         from mpcshare import plotting
 
-        plotting.animate_run(res, Path(args.out) / "run.gif")
+        try:
+            plotting.animate_run(res, gif)
+        except OSError as e:  # a full disk: the trace and summary stand, the GIF is not left
+            raise write_error(gif, "--out", e) from None
     s = summary
     print(
         f"{s['scenario']} [{s['mode']}, seed {s['seed']}]: {describe(s)} after {s['steps']} steps"

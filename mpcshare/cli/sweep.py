@@ -21,6 +21,8 @@ from mpcshare.sweep import (
     run_sweep_on_pool,
     toml_value,
 )
+from mpcshare.sweep.store import check_csv_target
+from mpcshare.targets import check_file
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
@@ -41,6 +43,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 _EXPORT_USAGE = "usage: mpcshare sweep export FILE.sqlite [SPEC.toml] [--csv OUT.csv]"
 _MAX_FAILURES_SHOWN = 5
+#: Most worker processes (or Dask threads) a sweep asks for.
+MAX_WORKERS = 1024
 
 
 @contextlib.contextmanager
@@ -75,6 +79,8 @@ def _cmd_export(args: argparse.Namespace) -> int:
         spec_hash = load_spec(rest.pop(0)).spec_hash
     if rest:
         raise InputError("argument", rest[0], f"unexpected argument; {_EXPORT_USAGE}")
+    if args.csv is not None:
+        check_csv_target(args.csv)
     with Store(store_path, create=False) as store:
         n = store.export_csv(args.csv, spec_hash)
     if args.csv is not None:
@@ -103,9 +109,15 @@ def handle(args: argparse.Namespace) -> int:
         raise InputError("argument", args.rest[0], "unexpected argument")
     if args.store is None:
         raise InputError("argument", "--store", "required: the SQLite file the rows go to")
-    if args.workers is not None and args.workers < 0:
-        raise InputError("argument", "--workers", "must be >= 0")
+    if args.workers is not None and not 0 <= args.workers <= MAX_WORKERS:
+        raise InputError("argument", "--workers", f"must be in 0..{MAX_WORKERS}")
+    if args.dask is not None and args.dask != "local" and ":" not in args.dask:
+        raise InputError("argument", "--dask",
+                         f"expected local or tcp://HOST:PORT, got {args.dask!r}")
     sweep = load_spec(args.spec)
+    if args.csv is not None:  # before the sweep, not after it
+        check_csv_target(args.csv)
+    check_file(args.store, "--store")
     with Store(args.store) as store:
         with _executor(args.workers, args.dask) as (ex, slots, where):
             print(f"sweep {args.spec}: {sweep.n_trials()} trials on {where} -> {args.store}",
