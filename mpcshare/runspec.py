@@ -21,6 +21,7 @@ requirement).
 from __future__ import annotations
 
 import json
+import numbers
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -35,6 +36,7 @@ from mpcshare.scenario import (
     Scenario,
     apply_overrides,
     load_scenario,
+    validate_scenario,
     validation_to_input_error,
 )
 from mpcshare.sequencer import BackendNotFound
@@ -103,6 +105,9 @@ class RunSpec:
         """
         if self.mode not in MODES:
             raise InputError("argument", "--mode", f"must be one of {', '.join(MODES)}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, numbers.Integral) \
+                or self.seed < 0:
+            raise InputError("argument", "--seed", f"must be an integer >= 0, got {self.seed!r}")
         sc = self.scenario
         if not isinstance(sc, Scenario):
             sc = load_scenario(sc, self.overrides)
@@ -139,8 +144,12 @@ class RunSpec:
         sc = self.load()
         try:
             return Loop(sc, mode=self.mode, seed=int(self.seed), human=human)
-        except BackendNotFound as e:  # names the pip requirement
-            raise InputError("argument", "--sequencer", str(e)) from None
+        except BackendNotFound as e:  # names the pip requirement, and where it was asked
+            if self.backend is not None:
+                raise InputError("argument", "--sequencer", str(e)) from None
+            if any(o.split("=", 1)[0].strip() == "sequencer.backend" for o in self.overrides):
+                raise InputError("--set", "sequencer.backend", str(e)) from None
+            raise InputError(sc.source, "sequencer.backend", str(e)) from None
         except (ImportError, KeyError, ValueError) as e:
             raise InputError(sc.source, "(scenario)", str(e)) from None
 
@@ -170,9 +179,9 @@ def _plain(o: Any) -> Any:
 def _validated(doc: dict[str, Any], source: str, file: str | None) -> Scenario:
     """Validate ``doc``; errors name ``file`` (or the scenario's ``source``) and the key."""
     try:
-        sc = Scenario.model_validate(doc)
+        sc = validate_scenario(doc)  # strict, as a file is
     except ValidationError as e:
-        err = validation_to_input_error(source, e)
+        err = validation_to_input_error(source, e, doc)
         raise InputError(file or source, err.key, err.message) from None
     sc._source = source
     return sc

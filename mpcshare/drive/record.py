@@ -15,7 +15,9 @@ written with Python's ``json`` (shortest repr, so every float reads back bit for
         "scenario_doc": {...}}
 
    ``scenario_doc`` is the validated scenario (overrides applied) as plain data: a replay
-   uses it, so a recording stays replayable when the scenario file changes or moves.
+   uses it, so a recording stays replayable when the scenario file changes or moves. A
+   scenario with map obstacles also has ``maps``: each map's YAML text and image bytes
+   (base64, with its SHA-256), by obstacle id, so the recording replays from any folder.
    ``scenario``, ``scenario_file`` and ``overrides`` say where it came from.
 
 2. **One line per step k** (the raw human input the loop received at step k)::
@@ -46,6 +48,7 @@ import csv
 import io
 import json
 import math
+import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, fields
@@ -195,8 +198,36 @@ def session_header(
         "input_fields": [f.name for f in fields(HumanInput)],
         "scenario_doc": sc.model_dump(mode="python"),
     }
+    maps = embedded_maps(sc)
+    if maps:
+        header["maps"] = maps
     _dumps(header)  # fail now, not after a long session, if something is not JSON
     return header
+
+
+def embedded_maps(sc: Scenario) -> dict[str, dict[str, str]]:
+    """The map files of a scenario's map obstacles, by obstacle id, to embed in a recording.
+
+    Each is ``{"yaml_name", "yaml", "image_name", "image_base64", "sha256"}``: the YAML
+    text and the image's bytes (base64) as they were when the session ran, so the recording
+    replays from any folder (:func:`replay_session` writes them to a temporary folder).
+    """
+    import base64
+    import hashlib
+
+    from mpcshare.world.maps import read_map_files
+    from mpcshare.world.obstacles import GridMap
+    from mpcshare.world.world import resolve_map_path
+
+    out: dict[str, dict[str, str]] = {}
+    for ob in sc.obstacles:
+        if isinstance(ob, GridMap):
+            ypath = resolve_map_path(ob.yaml, sc.base_dir)
+            text, image_name, data = read_map_files(ypath)
+            out[ob.id] = {"yaml_name": ypath.name, "yaml": text, "image_name": image_name,
+                          "image_base64": base64.b64encode(data).decode("ascii"),
+                          "sha256": hashlib.sha256(data).hexdigest()}
+    return out
 
 
 def _json_default(o: Any) -> Any:
@@ -258,9 +289,49 @@ def write_session(
     summary: dict[str, Any],
     extra: dict[str, Any] | None = None,
 ) -> None:
-    """Write a recording whole or not at all (see the module docstring for the format)."""
+    """Write a recording whole or not at all (see the module docstring for the format).
+
+    A write that fails after the session (a full disk) does not lose it: the recording is
+    written to the system's temporary folder instead, and the error line says where.
+    """
     p = check_writable(path)
-    atomic_write_text(p, session_text(header, res, summary, extra))
+    text = session_text(header, res, summary, extra)
+    try:
+        atomic_write_text(p, text)
+    except OSError as e:
+        why = e.strerror or str(e)
+        import os
+
+        spare = Path(tempfile.gettempdir()) / (
+            f"mpcshare-session-{time.strftime('%Y%m%dT%H%M%S')}-{os.getpid()}.jsonl")
+        try:
+            atomic_write_text(spare, text)
+        except OSError as e2:
+            raise InputError(str(path), "--record", f"cannot write: {why}; the recording could "
+                             f"not be saved elsewhere either ({e2.strerror or e2})") from None
+        raise InputError(str(path), "--record", f"cannot write: {why}; the recording was "
+                         f"saved to {spare} instead") from None
+
+
+#: The fields of a step line and their JSON types (a boolean is not a number here).
+_STEP_FIELDS = {"k": (int,), "t": (int, float), "v_axis": (int, float),
+                "omega_axis": (int, float), "valid": (bool,)}
+
+
+def _check_step(name: str, line: int, obj: dict[str, Any]) -> None:
+    """One step line, type by type: ``"valid": "false"`` is not a stick reading."""
+    extra = sorted(set(obj) - set(_STEP_FIELDS))
+    if extra:
+        raise InputError(name, f"line {line}", f"unknown key {extra[0]!r} in a step line")
+    for key, tps in _STEP_FIELDS.items():
+        if key not in obj:
+            raise InputError(name, f"line {line}.{key}", "missing from the step line")
+        v = obj[key]
+        ok = isinstance(v, bool) if tps == (bool,) else (
+            isinstance(v, tps) and not isinstance(v, bool))
+        if not ok:
+            want = "true or false" if tps == (bool,) else "a number"
+            raise InputError(name, f"line {line}.{key}", f"must be {want}, got {v!r}"[:200])
 
 
 def read_session(path: str | Path) -> Session:
@@ -298,6 +369,11 @@ def read_session(path: str | Path) -> Session:
     for key in ("mode", "seed", "T", "scenario_doc"):
         if key not in header:
             raise InputError(name, key, "missing from the header line")
+    for key, tps, what in (("mode", (str,), "a string"), ("seed", (int,), "an integer"),
+                           ("T", (int, float), "a number"), ("scenario_doc", (dict,), "a table"),
+                           ("maps", (dict,), "a table")):
+        if key in header and (isinstance(header[key], bool) or not isinstance(header[key], tps)):
+            raise InputError(name, key, f"must be {what}, got {header[key]!r}"[:200])
     if len(objs) < 2 or "end" not in objs[-1]:
         raise InputError(name, "end", "no end line: the recording is incomplete")
     end = objs[-1]["end"]
@@ -305,15 +381,15 @@ def read_session(path: str | Path) -> Session:
     for i, obj in enumerate(objs[1:-1], start=2):
         if obj.get("k") != i - 2:
             raise InputError(name, f"line {i}", f"expected step k = {i - 2}, got {obj.get('k')!r}")
-        try:
-            inp = input_from_dict(obj)
-        except TypeError as e:
-            raise InputError(name, f"line {i}", f"bad input record: {e}") from None
-        if not all(isinstance(getattr(inp, a), int | float) for a in ("t", "v_axis", "omega_axis")):
-            raise InputError(name, f"line {i}", "t, v_axis and omega_axis must be numbers")
-        inputs.append(inp)
+        _check_step(name, i, obj)
+        inputs.append(input_from_dict(obj))
     if not isinstance(end, dict) or "termination" not in end or "trace_csv" not in end:
         raise InputError(name, "end", "the end line lacks termination or trace_csv")
+    for key in ("termination", "trace_csv"):
+        if not isinstance(end[key], str):
+            raise InputError(name, f"end.{key}", f"must be a string, got {end[key]!r}"[:200])
+    if not isinstance(end.get("summary", {}), dict):
+        raise InputError(name, "end.summary", "must be a table")
     return Session(
         header=header, inputs=inputs, termination=str(end["termination"]),
         hit=end.get("hit"), trace_csv=str(end["trace_csv"]), summary=dict(end.get("summary", {})),
@@ -321,11 +397,20 @@ def read_session(path: str | Path) -> Session:
     )
 
 
-def session_scenario(session: Session, file: str = "(session)") -> Scenario:
-    """The scenario a session ran, rebuilt from its header's ``scenario_doc``."""
+def session_scenario(
+    session: Session, file: str = "(session)", maps_dir: Path | None = None
+) -> Scenario:
+    """The scenario a session ran, rebuilt from its header's ``scenario_doc``.
+
+    With ``maps_dir``, the header's embedded maps are written there and the map obstacles
+    point at them (the scenario then loads from any folder).
+    """
     src = str(session.header.get("scenario_file") or "<memory>")
+    doc = session.header["scenario_doc"]
+    if maps_dir is not None and session.header.get("maps"):
+        doc = _with_embedded_maps(doc, session.header["maps"], maps_dir, file)
     try:
-        sc = scenario_from_dict(session.header["scenario_doc"], src)
+        sc = scenario_from_dict(doc, src)
     except InputError as e:
         raise InputError(file, f"scenario_doc.{e.key}", e.message) from None
     if not math.isclose(sc.sim.T, float(session.header["T"]), rel_tol=0, abs_tol=1e-12):
@@ -344,12 +429,52 @@ def replay_session(
     (:meth:`~mpcshare.loop.Loop.run`) for as many steps as were recorded, stopping earlier
     only if the run ends by itself sooner: the summary is the one ``mpcshare run`` writes.
     """
-    sc = session_scenario(session, file)
     src = ReplaySource(session.inputs)
-    loop = RunSpec(sc, mode=session.mode, seed=session.seed).make_loop(human=src)
+    with tempfile.TemporaryDirectory(prefix="mpcshare-maps-") as maps_dir:
+        sc = session_scenario(session, file, Path(maps_dir))
+        try:
+            loop = RunSpec(sc, mode=session.mode, seed=session.seed).make_loop(human=src)
+        except InputError as e:
+            if e.file != sc.source:
+                raise
+            # The scenario came from the recording: its errors name the recording's key.
+            raise InputError(file, f"scenario_doc.{e.key}", e.message) from None
     n = session.steps
     res = loop.run(stop=lambda done: done >= n)
     return res, summarize(res)
+
+
+def _with_embedded_maps(
+    doc: dict[str, Any], maps: dict[str, Any], folder: Path, file: str
+) -> dict[str, Any]:
+    """``doc`` with each embedded map written into ``folder`` and its obstacle pointed there."""
+    import base64
+    import binascii
+    import copy
+    import hashlib
+
+    doc = copy.deepcopy(doc)
+    for i, ob in enumerate(doc.get("obstacles") or []):
+        if not isinstance(ob, dict) or ob.get("type") != "map" or ob.get("id") not in maps:
+            continue
+        m = maps[ob["id"]]
+        where = f"maps.{ob['id']}"
+        try:
+            ymlname, imgname = Path(str(m["yaml_name"])).name, Path(str(m["image_name"])).name
+            data = base64.b64decode(str(m["image_base64"]), validate=True)
+            text = str(m["yaml"])
+        except (KeyError, TypeError, binascii.Error) as e:
+            raise InputError(file, where, f"bad embedded map: {e}") from None
+        if hashlib.sha256(data).hexdigest() != m.get("sha256"):
+            raise InputError(file, f"{where}.sha256", "the embedded image does not match its hash")
+        if not ymlname or not imgname or ymlname == imgname:
+            raise InputError(file, where, "bad embedded map file names")
+        sub = folder / str(i)
+        sub.mkdir()
+        (sub / imgname).write_bytes(data)
+        (sub / ymlname).write_text(text, encoding="utf-8")
+        doc["obstacles"][i] = {**ob, "yaml": str(sub / ymlname)}
+    return doc
 
 
 def compare_traces(

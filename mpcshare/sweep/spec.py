@@ -49,6 +49,7 @@ loop, is ``mpcshare.runner:run_trial``. Only functions of this package's modules
 
 from __future__ import annotations
 
+import datetime as dt
 import hashlib
 import itertools
 import json
@@ -571,6 +572,13 @@ def spec_from_dict(
     if raw.trial is not None and not _TRIAL_RE.match(raw.trial):
         raise InputError(file, "trial", "expected module:function, a trial function of this "
                          "package (mpcshare.MODULE:function)")
+    if raw.trial is not None:  # before a store is opened or a line printed
+        from mpcshare.sweep.executor import resolve_trial_fn
+
+        try:
+            resolve_trial_fn(raw.trial)
+        except (ImportError, AttributeError, TypeError) as e:
+            raise InputError(file, "trial", f"cannot import the trial function: {e}") from None
 
     # [set]
     if isinstance(raw.set, list):
@@ -590,8 +598,11 @@ def spec_from_dict(
 
     # [grid]
     grid_raw = _flatten(raw.grid, file, "grid", lambda v: isinstance(v, list))
+    for k, v in fixed.items():
+        _check_plain(file, f"set.{k}", v)
     grid: dict[str, tuple[Any, ...]] = {}
     for k, values in grid_raw.items():
+        _check_plain(file, f"grid.{k}", values)
         if not isinstance(values, list):
             raise InputError(file, f"grid.{k}",
                              f"expected a list of values, got {type(values).__name__}")
@@ -686,6 +697,19 @@ def spec_from_dict(
     for cell in _pairs(grid, sweep.samples if random else ()):
         _validate_overrides(file, ref, fixed_items, cell, owners)
     return sweep
+
+
+def _check_plain(file: str, key: str, value: Any) -> None:
+    """A value no scenario key takes, whatever the key: a TOML date or time."""
+    if isinstance(value, dt.date | dt.time):
+        raise InputError(file, key, f"a date or time ({value.isoformat()}) is not a value "
+                         "any scenario key takes")
+    if isinstance(value, list | tuple):
+        for v in value:
+            _check_plain(file, key, v)
+    elif isinstance(value, dict):
+        for k, v in value.items():
+            _check_plain(file, f"{key}.{k}", v)
 
 
 def _too_many(n: int, limit: int) -> str:

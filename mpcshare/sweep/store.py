@@ -48,6 +48,7 @@ from typing import Any, TextIO
 
 from mpcshare.errors import InputError
 from mpcshare.sweep.spec import Sweep, Trial, canonical_json
+from mpcshare.targets import check_file
 
 SCHEMA_VERSION = "1"
 
@@ -256,20 +257,9 @@ def claim_owner() -> str:
 def check_csv_target(out: str | Path) -> None:
     """Refuse a CSV target that cannot be written, before any long work.
 
-    Raises
-    ------
-    InputError
-        If it is a folder, its folder cannot be made, or the folder is not writable.
+    See :func:`mpcshare.targets.check_file`.
     """
-    dest = Path(out)
-    if str(out) == "" or dest.is_dir():
-        raise InputError(str(out), "--csv", "is a directory, not a CSV file name")
-    try:
-        dest.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise InputError(str(out), "--csv", f"cannot create its folder: {e.strerror}") from None
-    if not os.access(dest.parent, os.W_OK | os.X_OK):
-        raise InputError(str(out), "--csv", "its folder is not writable")
+    check_file(out, "--csv")
 
 
 class Store:
@@ -303,6 +293,7 @@ class Store:
             except OSError as e:
                 raise InputError(where, "(store)",
                                  f"cannot create its folder: {e.strerror}") from None
+        fresh = create and not self.path.exists()
         try:
             if create:
                 self.conn = sqlite3.connect(self.path, isolation_level=None, timeout=60.0)
@@ -321,12 +312,15 @@ class Store:
             else:
                 self._check_schema()
             self._columns = self._read_columns()
-        except sqlite3.DatabaseError as e:
+        except (sqlite3.DatabaseError, InputError) as e:
             self.conn.close()
+            if fresh:  # a store this call created and could not set up: not left behind
+                for suffix in ("", "-wal", "-shm", "-journal"):
+                    with contextlib.suppress(OSError):
+                        os.unlink(f"{self.path}{suffix}")
+            if isinstance(e, InputError):
+                raise
             raise InputError(where, "(store)", _db_message(e)) from None
-        except InputError:
-            self.conn.close()
-            raise
 
     def _check_integrity(self) -> None:
         rows = self.conn.execute("PRAGMA integrity_check").fetchall()
@@ -567,6 +561,7 @@ class Store:
         dest = Path(out)
         check_csv_target(out)
         try:
+            dest.parent.mkdir(parents=True, exist_ok=True)
             fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
             os.fchmod(fd, 0o666 & ~_umask())  # the mode open() gives, not mkstemp's 0600
         except OSError as e:

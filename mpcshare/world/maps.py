@@ -408,6 +408,19 @@ def _number(doc: dict[str, Any], key: str, where: str) -> float:
     return float(v)
 
 
+def read_map_files(yaml_path: str | Path) -> tuple[str, str, bytes]:
+    """A map's YAML text, its image's file name and the image's bytes.
+
+    :func:`load_map` reads the files first, so they are known to be a good map.
+    """
+    load_map(yaml_path)
+    path = Path(yaml_path)
+    text = path.read_text(encoding="utf-8")
+    image = str(yaml.load(text, Loader=_MapLoader)["image"])  # noqa: S506 (a SafeLoader)
+    img_path = Path(image) if Path(image).is_absolute() else path.parent / image
+    return text, Path(image).name, img_path.read_bytes()
+
+
 def load_map(yaml_path: str | Path) -> OccupancyGrid:
     """Load a ROS map_server map (YAML + image).
 

@@ -83,7 +83,10 @@ def test_an_unknown_backend_is_the_same_error_for_run_drive_and_replay(tmp_path,
     rec.write_text("\n".join([json.dumps(head), *lines[1:]]) + "\n")
     replay = _error_line(capsys, ["replay", str(rec), "--out", str(tmp_path / "r")])
     assert run.startswith("error: argument: --sequencer: ")
-    assert run == drive == replay
+    assert run == drive
+    # One mapping, which names where the backend was given (issue 15): here the recording.
+    msg = run.split(": ", 3)[3]
+    assert replay == f"error: {rec}: scenario_doc.sequencer.backend: {msg}"
 
 
 @pytest.mark.parametrize(("spec", "key"), [
