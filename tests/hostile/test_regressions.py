@@ -21,7 +21,10 @@ from pathlib import Path
 
 import pytest
 
-from mpcshare.scenario import builtin_scenarios
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")  # drive without a window
+os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+
+from mpcshare.scenario import builtin_scenarios  # noqa: E402
 
 OBSTACLES = builtin_scenarios()["paper-obstacles"].read_text(encoding="utf-8")
 SHORT = ["--set", "sim.t_max=0.3"]
@@ -425,3 +428,243 @@ def test_minor_exported_csv_follows_the_umask(cli, tmp_path):
     finally:
         os.umask(old)
     assert stat.S_IMODE((tmp_path / "x.csv").stat().st_mode) == 0o644
+
+
+# -- 1. --horizon --------------------------------------------------------------------------
+
+@pytest.mark.parametrize("argv", [
+    ["run", "paper-obstacles", "--horizon", "100000", "--out", "{out}"],
+    ["run", "paper-obstacles", "--horizon", "501", "--out", "{out}"],
+    ["drive", "paper-obstacles", "--horizon", "100000", "--keyboard", "--steps", "1"],
+], ids=["run 100000", "run 501", "drive 100000"])
+def test_defect_01_horizon_has_the_bound_of_sequencer_horizon(cli, tmp_path, argv):
+    argv = [a.replace("{out}", str(tmp_path / "o")) for a in argv]
+    r = cli.bounded(argv, SDL_VIDEODRIVER="dummy")
+    assert r.rc == 2, r.err
+    assert r.error_line().startswith("error: argument: --horizon: "), r.err
+    assert not (tmp_path / "o").exists()
+
+
+# -- 7. write failures outside run's outputs ----------------------------------------------
+
+def test_defect_07_figures_out_a_file_is_refused_before_any_run(cli, tmp_path):
+    f = tmp_path / "a-file"
+    f.write_text("x")
+    r = cli.call(["figures", "--quick", "--only", "fig6", "--out", f])
+    assert r.rc == 2
+    assert r.error_line().startswith(f"error: {f}: --out: "), r.err
+    assert r.out == "" and f.read_text() == "x"
+
+
+@pytest.mark.parametrize("target", ["a-folder", "missing/x.json", "a-file/x.json"])
+def test_defect_07_bench_json_target_is_checked_before_the_bench(cli, tmp_path, target):
+    (tmp_path / "a-folder").mkdir()
+    (tmp_path / "a-file").write_text("x")
+    r = cli.call(["bench", "--quick", "--only", "world", "--json", tmp_path / target])
+    assert r.rc == 2
+    assert r.error_line().startswith(f"error: {tmp_path / target}: --json: "), r.err
+    assert r.out == ""  # no bench ran
+
+
+def test_defect_07_sweep_store_below_a_file(cli, tmp_path):
+    (tmp_path / "a-file").write_text("x")
+    spec = _spec(tmp_path, 'scenario = "paper-doorway"\n'
+                 'trial = "mpcshare.sweep.testing:fake_trial"\n')
+    r = cli.call(["sweep", spec, "--store", tmp_path / "a-file" / "s.sqlite", "--workers", "0"])
+    assert r.rc == 2
+    assert ": --store: " in r.error_line(), r.err
+
+
+def test_minor_csv_is_checked_before_the_sweep_runs(cli, tmp_path):
+    (tmp_path / "a-folder").mkdir()
+    spec = _spec(tmp_path, 'scenario = "paper-doorway"\n'
+                 'trial = "mpcshare.sweep.testing:fake_trial"\n')
+    db = tmp_path / "s.sqlite"
+    r = cli.call(["sweep", spec, "--store", db, "--workers", "0", "--csv", tmp_path / "a-folder"])
+    assert r.rc == 2
+    assert r.error_line().startswith(f"error: {tmp_path / 'a-folder'}: --csv: "), r.err
+    assert not db.exists()
+
+
+@pytest.fixture
+def full_disk(tmp_path):
+    """A full tmpfs (root only), unmounted afterwards."""
+    if os.geteuid() != 0:
+        pytest.skip("a full disk is a tiny tmpfs, which needs root to mount")
+    d = tmp_path / "full"
+    d.mkdir()
+    p = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(d)],
+                       capture_output=True, text=True)
+    if p.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here: {p.stderr.strip()}")
+    try:
+        fd = os.open(d / "filler", os.O_WRONLY | os.O_CREAT, 0o644)
+        try:
+            for chunk in (4096, 1):
+                try:
+                    while True:
+                        os.write(fd, b"\0" * chunk)
+                except OSError:
+                    pass
+        finally:
+            os.close(fd)
+        yield d
+    finally:
+        subprocess.run(["umount", str(d)], capture_output=True)
+
+
+def test_defect_07_run_animate_on_a_full_disk(cli, full_disk):
+    # The trace and summary are small; leave room for them only, not for the GIF.
+    os.unlink(full_disk / "filler")
+    with open(full_disk / "filler", "wb") as f:
+        f.write(b"\0" * (64 * 1024 - 12 * 1024))
+    r = cli.call(["run", "paper-obstacles", "--set", "sim.t_max=1.0", "--animate",
+                  "--out", full_disk / "o"])
+    assert r.rc == 2, (r.out, r.err)
+    assert ": --out: " in r.error_line()
+    left = sorted(p.name for p in (full_disk / "o").iterdir()) if (full_disk / "o").exists() \
+        else []
+    assert "run.gif" not in left and not [n for n in left if n.startswith(".")], left
+
+
+def test_defect_07_drive_record_on_a_full_disk_keeps_the_recording(cli, full_disk):
+    target = full_disk / "s.jsonl"
+    r = cli.call(["drive", "paper-obstacles", "--keyboard", "--steps", "3", "--record", target])
+    assert r.rc == 2, r.err
+    line = r.error_line()
+    assert line.startswith(f"error: {target}: --record: ") and "saved to " in line, line
+    spare = Path(line.rsplit("saved to ", 1)[1].rsplit(" instead", 1)[0])
+    try:
+        assert cli.call(["replay", spare, "--out", full_disk.parent / "r"]).rc == 0
+    finally:
+        spare.unlink(missing_ok=True)
+    assert not target.exists()
+
+
+def test_defect_07_sweep_export_csv_on_a_full_disk(cli, tmp_path, full_disk):
+    spec, db = _filled_store(cli, tmp_path)
+    r = cli.call(["sweep", "export", db, "--csv", full_disk / "x.csv"])
+    assert r.rc == 2
+    assert r.error_line().startswith(f"error: {full_disk / 'x.csv'}: --csv: "), r.err
+    assert sorted(p.name for p in full_disk.iterdir()) == ["filler"]
+
+
+def test_defect_07_sweep_store_on_a_full_disk(cli, tmp_path, full_disk):
+    spec = _spec(tmp_path, 'scenario = "paper-doorway"\n'
+                 'trial = "mpcshare.sweep.testing:fake_trial"\n')
+    r = cli.call(["sweep", spec, "--store", full_disk / "s.sqlite", "--workers", "0"])
+    assert r.rc == 2
+    assert r.error_line().startswith(f"error: {full_disk / 's.sqlite'}: (store): "), r.err
+    assert sorted(p.name for p in full_disk.iterdir()) == ["filler"]
+
+
+# -- 12. a recording with a map ------------------------------------------------------------
+
+def test_defect_12_a_recording_with_a_map_replays_from_another_folder(cli, tmp_path):
+    here, there = tmp_path / "here", tmp_path / "there"
+    here.mkdir()
+    there.mkdir()
+    (here / "room.yaml").write_text("image: room.pgm\nresolution: 0.05\n"
+                                    "origin: [8.0, -1.0, 0.0]\noccupied_thresh: 0.65\n"
+                                    "free_thresh: 0.196\nnegate: 0\n")
+    (here / "room.pgm").write_bytes(b"P5\n4 3\n255\n" + bytes([0, 254, 254, 0] * 3))
+    (here / "s.toml").write_text(OBSTACLES + '\n[[obstacles]]\nid = "M"\ntype = "map"\n'
+                                 'yaml = "room.yaml"\n')
+    rec = there / "s.jsonl"
+    r = cli.call(["drive", here / "s.toml", "--keyboard", "--steps", "3", "--record", rec])
+    assert r.rc == 0, r.err
+    for f in here.iterdir():
+        f.unlink()
+    here.rmdir()
+    r = cli.call(["replay", rec, "--out", there / "r"])
+    assert r.rc == 0, r.err
+    assert "matches the recording" in r.out
+
+
+# -- 13. replay type-checks and exits non-zero on a mismatch ------------------------------
+
+def _recording(cli, tmp_path: Path) -> Path:
+    rec = tmp_path / "s.jsonl"
+    r = cli.call(["drive", "paper-obstacles", "--keyboard", "--steps", "5", "--record", rec])
+    assert r.rc == 0, r.err
+    return rec
+
+
+@pytest.mark.parametrize("key, value", [("valid", "false"), ("v_axis", True),
+                                        ("omega_axis", "0.5"), ("t", None)])
+def test_defect_13_replay_type_checks_step_lines(cli, tmp_path, key, value):
+    import json
+
+    rec = _recording(cli, tmp_path)
+    lines = rec.read_text().splitlines()
+    step = json.loads(lines[3])
+    step[key] = value
+    lines[3] = json.dumps(step)
+    rec.write_text("\n".join(lines) + "\n")
+    r = cli.call(["replay", rec, "--out", tmp_path / "r"])
+    assert r.rc == 2, (r.out, r.err)
+    assert r.error_line().startswith(f"error: {rec}: line 4.{key}: "), r.err
+
+
+def test_defect_13_a_replay_that_differs_exits_1(cli, tmp_path):
+    import json
+
+    rec = _recording(cli, tmp_path)
+    lines = rec.read_text().splitlines()
+    step = json.loads(lines[3])
+    step["v_axis"] = 1.0
+    lines[3] = json.dumps(step)
+    rec.write_text("\n".join(lines) + "\n")
+    r = cli.call(["replay", rec, "--out", tmp_path / "r"])
+    assert r.rc == 1, (r.out, r.err)
+    assert r.err.startswith("warning: ") and "differs" in r.err
+
+
+# -- minor ones of the command line ---------------------------------------------------------
+
+@pytest.mark.parametrize("verb", [["run", "paper-obstacles"], ["replay", "{rec}"]])
+def test_minor_out_empty_is_refused(cli, tmp_path, verb, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    rec = _recording(cli, tmp_path) if "{rec}" in verb else None
+    argv = [a.replace("{rec}", str(rec)) for a in verb] + ["--out", ""]
+    before = sorted(p.name for p in tmp_path.iterdir())
+    r = cli.call(argv)
+    assert r.rc == 2
+    assert r.error_line().startswith("error: argument: --out: "), r.err
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_minor_figures_only_nomatch_creates_no_folder(cli, tmp_path):
+    r = cli.call(["figures", "--only", "nomatch", "--out", tmp_path / "figs"])
+    assert r.rc == 2
+    assert not (tmp_path / "figs").exists()
+
+
+def test_minor_a_stale_gif_is_not_left_beside_new_outputs(cli, tmp_path):
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "run.gif").write_bytes(b"GIF89a an earlier run")
+    r = cli.run("paper-obstacles", *SHORT, "--out", out)
+    assert r.rc == 0, r.err
+    assert not (out / "run.gif").exists()
+
+
+def test_minor_negative_seed_names_the_seed(cli, tmp_path):
+    r = cli.run("paper-obstacles", *SHORT, "--seed", "-1", "--out", tmp_path / "o")
+    assert r.rc == 2
+    assert r.error_line().startswith("error: argument: --seed: "), r.err
+
+
+def test_minor_a_backend_set_by_set_is_blamed_on_set(cli, tmp_path):
+    r = cli.run("paper-obstacles", *SHORT, "--set", "sequencer.backend=nosuch",
+                "--out", tmp_path / "o")
+    assert r.rc == 2
+    assert r.error_line().startswith("error: --set: sequencer.backend: "), r.err
+
+
+def test_minor_workers_beyond_reason_are_refused(cli, tmp_path):
+    spec = _spec(tmp_path, 'scenario = "paper-doorway"\n'
+                 'trial = "mpcshare.sweep.testing:fake_trial"\n')
+    r = cli.call(["sweep", spec, "--store", tmp_path / "s.sqlite", "--workers", "99999999999"])
+    assert r.rc == 2
+    assert r.error_line().startswith("error: argument: --workers: "), r.err
