@@ -109,7 +109,8 @@ def test_replay_uses_the_recorded_inputs(session, tmp_path, capsys):
     lines[1 + 10] = json.dumps(step)
     tampered = tmp_path / "tampered.jsonl"
     tampered.write_text("\n".join(lines) + "\n")
-    assert main(["replay", str(tampered), "--out", str(tmp_path / "t")]) == 1  # differs: an outcome, exit 1 (issue 15)
+    # A replay that differs is an outcome, exit 1 (issue 15).
+    assert main(["replay", str(tampered), "--out", str(tmp_path / "t")]) == 1
     err = capsys.readouterr().err
     assert err.startswith("warning: ") and "step 10, column jw" in err
     rows = _rows((tmp_path / "t" / "trace.csv").read_text())
