@@ -612,7 +612,7 @@ def tiny_disks(tmp_path):
         yield ro, full
     finally:
         for d in mounted:
-            subprocess.run(["umount", str(d)], check=False, capture_output=True)
+            subprocess.run(["umount", "-l", str(d)], check=False, capture_output=True)
 
 
 @pytest.mark.parametrize("name, opt, kind", WRITERS, ids=[f"{n}{o}" for n, o, _ in WRITERS])

@@ -510,7 +510,7 @@ def full_disk(tmp_path):
             os.close(fd)
         yield d
     finally:
-        subprocess.run(["umount", str(d)], capture_output=True)
+        subprocess.run(["umount", "-l", str(d)], capture_output=True)
 
 
 def test_defect_07_run_animate_on_a_full_disk(cli, full_disk):
