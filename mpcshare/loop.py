@@ -154,6 +154,44 @@ class RunResult:
         return np.array([getattr(r, name) for r in self.records])
 
 
+def step_record(k: int, t: float, pose: np.ndarray, raw: HumanInput, u_h: np.ndarray, d: Any,
+                s: Any, g: GuardOutput, fault: str, clearance: float) -> StepRecord:
+    """The record of step k from what flowed through it (see :class:`StepRecord`).
+
+    Parameters
+    ----------
+    k, t : int, float
+        The step and its time [s]; ``pose`` X(k) [m, m, rad] at its start.
+    raw : HumanInput
+        The stick as the human gave it (before injection and the supervisor).
+    u_h : numpy.ndarray
+        (3,) U_h(k).
+    d, s, g
+        The deliberative layer's output, the sequencer's step and the guard's output.
+    fault : str
+        The faults named this step ("" if none).
+    clearance : float
+        Footprint-to-obstacle distance at X(k) [m] (NaN where no map is known).
+    """
+    u, out = g.u, g.out
+    return StepRecord(
+        k=k, t=t, x=pose[0], y=pose[1], theta=float(wrap_angle(float(pose[2]))),
+        jv=raw.v_axis, jw=raw.omega_axis,
+        uh_x=u_h[0], uh_y=u_h[1], uh_theta=u_h[2],
+        uc_x=d.u_c[0], uc_y=d.u_c[1], uc_theta=d.u_c[2],
+        um_x=d.u_m[0], um_y=d.u_m[1], um_theta=d.u_m[2],
+        ua_x=s.u_a[0], ua_y=s.u_a[1], ua_theta=s.u_a[2],
+        u_x=u[0], u_y=u[1], u_theta=u[2],
+        v=out.v_cmd, omega=out.omega_cmd,
+        p_h=d.p_h, p_c=d.p_c, d_h=d.d_h, d_c=d.d_c, alpha=d.alpha, phase=d.phase,
+        theta_c=d.theta_c, blocked=bool(d.blocked),
+        solver_status=s.status, solve_us=s.solve_us,
+        clearance=clearance,
+        fault=fault,
+        protective=g.refused,
+    )
+
+
 def _child_rngs(seed: int, n: int) -> list[np.random.Generator]:
     return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n)]
 
@@ -271,32 +309,11 @@ class Loop:
         # Guard: execute X(k) + U(k), or brake (a fault, or the protective stop refusing).
         g = self.guard.execute(self.state, s.u, points, brake=verdict.brake)
         fault = "+".join(f for f in (verdict.fault, "sequencer_fail" if seq_fail else "") if f)
-        rec = self._record(pose, raw, u_h, d, s, g, fault)
+        rec = step_record(self.k, self.t, pose, raw, u_h, d, s, g, fault, self._clearance())
         self.state = g.out.state
         self.k += 1
         self.t = self.k * self.T
         return rec
-
-    def _record(self, pose: np.ndarray, raw: HumanInput, u_h: np.ndarray, d: Any, s: Any,
-                g: GuardOutput, fault: str) -> StepRecord:
-        """The record of step k: what flowed through it (see :class:`StepRecord`)."""
-        u, out = g.u, g.out
-        return StepRecord(
-            k=self.k, t=self.t, x=pose[0], y=pose[1], theta=float(wrap_angle(float(pose[2]))),
-            jv=raw.v_axis, jw=raw.omega_axis,
-            uh_x=u_h[0], uh_y=u_h[1], uh_theta=u_h[2],
-            uc_x=d.u_c[0], uc_y=d.u_c[1], uc_theta=d.u_c[2],
-            um_x=d.u_m[0], um_y=d.u_m[1], um_theta=d.u_m[2],
-            ua_x=s.u_a[0], ua_y=s.u_a[1], ua_theta=s.u_a[2],
-            u_x=u[0], u_y=u[1], u_theta=u[2],
-            v=out.v_cmd, omega=out.omega_cmd,
-            p_h=d.p_h, p_c=d.p_c, d_h=d.d_h, d_c=d.d_c, alpha=d.alpha, phase=d.phase,
-            theta_c=d.theta_c, blocked=bool(d.blocked),
-            solver_status=s.status, solve_us=s.solve_us,
-            clearance=self._clearance(),
-            fault=fault,
-            protective=g.refused,
-        )
 
     def _clearance(self) -> float:
         """Footprint-to-obstacle distance at X(k) in [m], computed once per step k."""

@@ -47,12 +47,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from mpcshare._angles import wrap_angle
 from mpcshare.deliberative import DeliberativeLayer
 from mpcshare.errors import InputError
 from mpcshare.execution import ExecutionLayer, ExecutionOutput, UnicycleState
 from mpcshare.human import HumanInput, arc_increment, joystick_to_command
-from mpcshare.loop import MODES, Loop, StepRecord
+from mpcshare.loop import MODES, Loop, StepRecord, step_record
 from mpcshare.node.params import NodeParams
 from mpcshare.predictive import PredictiveLayer
 from mpcshare.runspec import RunSpec
@@ -426,25 +425,10 @@ class SharedControlNode:
 
         # Guard and execution: predicted from the odometry's state; a brake is the zero twist.
         g = self.guard.execute(state, s.u, points, brake=verdict.brake)
-        u, out, refused = g.u, g.out, g.refused
+        out, refused = g.out, g.refused
         fault = "+".join(f for f in (verdict.fault, "sequencer_fail" if seq_fail else "") if f)
 
-        self.record = StepRecord(
-            k=self.k, t=t, x=pose[0], y=pose[1], theta=float(wrap_angle(float(pose[2]))),
-            jv=raw.v_axis, jw=raw.omega_axis,
-            uh_x=u_h[0], uh_y=u_h[1], uh_theta=u_h[2],
-            uc_x=d.u_c[0], uc_y=d.u_c[1], uc_theta=d.u_c[2],
-            um_x=d.u_m[0], um_y=d.u_m[1], um_theta=d.u_m[2],
-            ua_x=s.u_a[0], ua_y=s.u_a[1], ua_theta=s.u_a[2],
-            u_x=u[0], u_y=u[1], u_theta=u[2],
-            v=out.v_cmd, omega=out.omega_cmd,
-            p_h=d.p_h, p_c=d.p_c, d_h=d.d_h, d_c=d.d_c, alpha=d.alpha, phase=d.phase,
-            theta_c=d.theta_c, blocked=bool(d.blocked),
-            solver_status=s.status, solve_us=s.solve_us,
-            clearance=math.nan,
-            fault=fault,
-            protective=refused,
-        )
+        self.record = step_record(self.k, t, pose, raw, u_h, d, s, g, fault, math.nan)
         self.output = out
         self.status = NodeStatus(t, out.v_cmd, out.omega_cmd, d.alpha, d.phase, d.p_h, d.p_c,
                                  fault, refused, sum(self.rejected.values()))
