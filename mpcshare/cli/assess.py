@@ -56,8 +56,10 @@ def handle(args: argparse.Namespace) -> int:
     from mpcshare.loop import Loop
     from mpcshare.runspec import RunSpec
     from mpcshare.scenario import Scenario
+    from mpcshare.targets import check_folder
     from mpcshare.world.recordings import DEFAULT_PERIOD, read_recording
 
+    check_folder(args.out, "--out")  # before reading the recording ('' is not the cwd)
     period = DEFAULT_PERIOD if args.period is None else args.period
     if not (math.isfinite(period) and period > 0):
         raise InputError("argument", "--period", f"must be > 0 [s], got {period}")

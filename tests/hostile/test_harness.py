@@ -136,6 +136,10 @@ VERBS: tuple[Verb, ...] = (
          ok=frozenset({0, 1})),
     Verb("drive", ("drive", "scenario.toml", "--keyboard", "--steps", "3", "--record", "{out}"),
          reads=("scenario.toml",), writes={"--record": "file"}, produces=()),
+    Verb("map", ("map", "rec.bag", "--out", "{out}"), reads=("rec.bag",),
+         writes={"--out": "file"}),
+    Verb("assess", ("assess", "rec.bag", "--no-figure", "--out", "{out}"), reads=("rec.bag",),
+         writes={"--out": "folder"}),
     Verb("bench", ("bench", "--quick", "--only", "world", "--json", "{out}"),
          writes={"--json": "file"}, quick=False),
     Verb("figures", ("figures", "--quick", "--only", "fig6", "--out", "{out}"),
@@ -154,6 +158,11 @@ def workspace(tmp_path_factory) -> Path:
     (ws / "room.yaml").write_text(MAP_YAML)
     (ws / "room.pgm").write_bytes(MAP_PGM)
     (ws / "spec.toml").write_text(SPEC)
+    from mpcshare.bench.recordings import synthetic_recording
+    from mpcshare.world.recordings import write_bag
+
+    scans, poses = synthetic_recording(12)
+    write_bag(ws / "rec.bag", scans, poses)
     with _cwd(ws):
         r = _call(["sweep", "spec.toml", "--store", "store.sqlite", "--workers", "0"])
         assert r.rc == 0, r.err
