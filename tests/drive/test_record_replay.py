@@ -149,11 +149,30 @@ def test_compare_traces_finds_the_first_difference():
     assert compare_traces(a, "k,x,solve_us\n0,1.0,5.0\n") == "recorded 2 steps, replayed 1"
 
 
-def test_realtime_pacing_holds_the_period(tmp_path, scripted):
+def test_realtime_pacing_asks_the_clock_for_one_step_per_period(monkeypatch, scripted):
+    # The pacing itself is pygame's Clock: the session must ask it for 1/T frames a second,
+    # once before the first step and once after each (a fake clock, so a busy machine
+    # cannot fail this).
+    import pygame
+
+    ticks: list[float] = []
+
+    class FakeClock:
+        def tick(self, framerate: float = 0.0) -> int:
+            ticks.append(framerate)
+            return 0
+
+    monkeypatch.setattr(pygame.time, "Clock", FakeClock)
     out = drive_session("paper-obstacles", scripted, steps=8, window=True, realtime=True)
-    rt = out.realtime()
-    assert rt["mean_period_s"] == pytest.approx(0.1, rel=0.15)
-    assert out.periods.sum() >= 0.7
+    assert len(out.result.records) == 8
+    assert ticks == [pytest.approx(1.0 / 0.1)] * 9
+
+
+def test_realtime_pacing_never_runs_faster_than_the_period(scripted):
+    # The real clock: load can only lengthen a period, so only the lower bound is checked.
+    out = drive_session("paper-obstacles", scripted, steps=8, window=True, realtime=True)
+    assert len(out.periods) == 8
+    assert out.realtime()["mean_period_s"] >= 0.1 * 0.9
 
 
 @pytest.mark.parametrize("content,key", [
