@@ -226,19 +226,33 @@ def test_a_crash_a_late_solve_and_nan_input_fall_back_with_finite_output():
     assert seq.fallbacks == 1 and late.fallbacks == 2
 
 
-def test_unverified_plan_is_not_applied():
-    # A solver returning a plan through the wall: the exact check refuses it.
-    class Through(PredictiveSolver):
-        def solve(self, problem, guess):
-            from mpcshare.sequencer.predictive.solution import PredictiveSolution
+def test_a_plan_that_fails_the_exact_check_is_never_applied():
+    from mpcshare.sequencer.predictive.solution import PredictiveSolution
 
+    class Through(PredictiveSolver):  # "solves" with a plan through the wall
+        def solve(self, problem, guess):
             u = command_profile((0.5, 0.0), tuple(problem.u0), problem.N, T, PL)
             return PredictiveSolution(u, problem.rollout(u), "solved", 1, 0.0, "through")
 
+    class Nan(PredictiveSolver):
+        def solve(self, problem, guess):
+            u = np.full((problem.N, 2), np.nan)
+            return PredictiveSolution(u, np.full((problem.N + 1, 3), np.nan), "solved", 1, 0.0,
+                                      "nan")
+
+    wall = segment(1.0, -1, 1.0, 1)
     seq = PredictiveSequencer(PredictiveParams(), PL, T)
     seq.solver = Through()
-    out = seq.step((0, 0, 0), (0.5, 0.0), (0.5, 0.0), points=segment(1.0, -1, 1.0, 1))
+    out = seq.step((0, 0, 0), (0.5, 0.0), (0.5, 0.0), points=wall)
+    # cut back toward the safe start (the stop) until it passes, or a fallback
+    assert seq.last_problem.verify(out.plan)
+    assert out.status in ("partial_step", f"unverified+{BRAKE}")
+    assert not np.allclose(out.plan, Through().solve(seq.last_problem, None).u)
+    seq = PredictiveSequencer(PredictiveParams(), PL, T)
+    seq.solver = Nan()
+    out = seq.step((0, 0, 0), (0.5, 0.0), (0.5, 0.0), points=wall)
     assert out.fallback and out.status == f"unverified+{BRAKE}"
+    assert np.isfinite(out.plan).all()
 
 
 def test_params_reject_a_verify_margin_above_the_margin():

@@ -48,8 +48,13 @@ class PredictiveParams:
         SQP iterations per step (each one QP); 1 is a real-time iteration.
     tol : float
         Step size |du|_inf below which the SQP stops, in [m/s] / [rad/s].
+    recover_iter : int
+        Further solves (each ``max_iter`` QPs) from a solved plan that failed the exact
+        check and could not be cut back to a safe one, before the step falls back.
     deadline : float
-        A solve longer than this in [s] is late: the step falls back (0: no deadline).
+        A step whose solving takes longer than this in [s] is late: it falls back. 0 (the
+        default): no deadline, so that a simulation's outcome does not depend on the load
+        of the machine it runs on; on a robot, set it (e.g. T / 2).
     solver : {"sqp", "ipopt", "sqpmethod"}
         The CasADi path (see :mod:`mpcshare.sequencer.predictive.backends`): ``sqp`` (our
         SQP on CasADi's model Jacobians, dense QPs by DAQP), ``ipopt`` / ``sqpmethod``
@@ -91,7 +96,8 @@ class PredictiveParams:
     points_per_stage: Annotated[int, Field(ge=4, le=64)] = 8
     max_iter: Annotated[int, Field(ge=1, le=50)] = 1
     tol: Pos = 1e-3
-    deadline: NonNeg = 0.05
+    recover_iter: Annotated[int, Field(ge=0, le=20)] = 3
+    deadline: NonNeg = 0.0
     solver: Literal["sqp", "ipopt", "sqpmethod"] = "sqp"
     qp: Literal["daqp", "osqp"] = "daqp"
     memory: NonNeg = 1.5

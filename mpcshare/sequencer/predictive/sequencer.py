@@ -14,10 +14,13 @@ command (v_h, omega_h), the ANM's (its speed and direction) and the mediator's a
    passes the exact check, else the stop;
 4. the status discipline: a plan is applied only when the solver returned it within
    ``deadline`` and the exact check passes (:meth:`PredictiveProblem.verify`: limits,
-   rest at the end, clearance of every point along the whole plan). Otherwise, in the same
-   step, the previous plan shifted one stage (if it still passes the check against the
-   current points), else the stop at the acceleration limits; each such step is counted in
-   :attr:`PredictiveSequencer.fallbacks`. The output is never None nor NaN.
+   rest at the end, clearance of every point along the whole plan). A solved plan that
+   fails the check (the linearisation's error, a real-time iteration from far) is cut back
+   toward the safe start (half, a quarter of the step: the first that passes is applied,
+   status ``partial_step``), else solved again from it, up to ``recover_iter`` times.
+   Otherwise, in the same step, the previous plan shifted one stage (if it still passes
+   the check against the current points), else the stop at the acceleration limits; each
+   such step is counted in :attr:`PredictiveSequencer.fallbacks`. The output is never None nor NaN.
 
 U(k) is the pose increment of the plan's first stage along the exact arc; the position
 controller of the execution layer tracks it as it tracks the paper's U(k).
@@ -49,6 +52,10 @@ from mpcshare.sequencer.predictive.solution import SOLVED, PredictiveSolution
 
 #: Statuses of a step whose plan did not come from this step's solve.
 SHIFTED, BRAKE = "fallback_shifted", "fallback_brake"
+#: Status of a step that applied part of the solver's step from its safe start.
+PARTIAL = "partial_step"
+#: The parts of an unsafe step tried, from the safe start.
+BACKTRACK = (0.5, 0.25)
 
 
 @dataclass(frozen=True, eq=False)
@@ -209,23 +216,34 @@ class PredictiveSequencer:
         guess = next((c for c in cands if pr.verify(c, tol=0.05)), None)
         if guess is None:
             guess = pr.braking_plan()
-        try:
-            sol: PredictiveSolution | None = self.solver.solve(pr, guess)
-        except Exception as e:  # a solver's crash is a status, not the loop's end
-            sol = None
-            status = f"error: {type(e).__name__}"
-        else:
+        status, iters = "unsolved", 0
+        safe_start = pr.verify(guess)
+        cur = guess
+        for _attempt in range(1 + self.params.recover_iter):
+            try:
+                sol: PredictiveSolution | None = self.solver.solve(pr, cur)
+            except Exception as e:  # a solver's crash is a status, not the loop's end
+                sol, status = None, f"error: {type(e).__name__}"
+                break
             status = sol.status
-        if sol is not None:
-            late = self.params.deadline > 0 and sol.solve_time_s > self.params.deadline
-            if late:
+            iters += sol.iterations
+            if self.params.deadline > 0 and time.perf_counter() - t0 > self.params.deadline:
                 status = "late"
-            elif status in (SOLVED, "max_iter") and pr.verify(sol.u):
-                return self._apply(t0, pr, sol.u, status, False, pose, human, sol.iterations)
-            elif status in (SOLVED, "max_iter"):
-                status = "unverified"
-        return self._finish(t0, pr, status, pose, vel, human, 0 if sol is None
-                            else sol.iterations)
+                break
+            if status not in (SOLVED, "max_iter"):
+                break
+            if pr.verify(sol.u):
+                return self._apply(t0, pr, sol.u, status, False, pose, human, iters)
+            # Not safe as it stands (the linearisation's error): the largest part of the
+            # step from the safe start that is, else on from this iterate.
+            if safe_start:
+                for tau in BACKTRACK:
+                    cand = guess + tau * (sol.u - guess)
+                    if pr.verify(cand):
+                        return self._apply(t0, pr, cand, PARTIAL, False, pose, human, iters)
+            status = "unverified"
+            cur = sol.u
+        return self._finish(t0, pr, status, pose, vel, human, iters)
 
     def _finish(self, t0, pr, status, pose, vel, human, iters) -> PredictiveStep:
         """The fallback of a failed step: the previous plan shifted, else the stop."""

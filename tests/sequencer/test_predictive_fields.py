@@ -1,0 +1,65 @@
+"""The predictive sequencer on 200 random seeded obstacle fields (issue 14, item 6).
+
+A straight-driving person who does not see the laser-only boxes put on their line: the
+platform must never touch anything the laser sees. The sequencer alone is tested here (its
+plan's first stage applied exactly, alpha = 0: the person's command is the reference, so
+only the constraints keep it off); the whole loop on random scenes is
+``experiments/study_schemes.py``'s.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mpcshare.execution.plant import Unicycle
+from mpcshare.sequencer.predictive import PredictiveParams
+from mpcshare.sequencer.predictive.problem import unicycle_step
+from mpcshare.sequencer.predictive.sequencer import PredictiveSequencer
+from mpcshare.world import Laser, World
+from mpcshare.world.generate import FieldParams, generate_scenes
+
+N_FIELDS = 200
+STEPS = 60  # 6 s: 1.8 m at the person's 0.3 m/s, into the boxes on the line
+
+
+def run_field(sc, seed: int) -> tuple[float, float, float]:
+    """(least clearance to a positive obstacle, progress toward the goal [m], final clearance)."""
+    full = World.from_scenario(sc)
+    laser = Laser(sc.laser, full)
+    world = full.visible_to_laser(sc.laser.height)  # only what the laser sees counts
+    plant = Unicycle(sc.platform)
+    T = sc.sim.T
+    rng = np.random.default_rng(seed)
+    seq = PredictiveSequencer(PredictiveParams(), sc.platform, T)
+    x = np.array(sc.start, dtype=float)
+    vel = np.zeros(2)
+    gx, gy = sc.goal[0], sc.goal[1]
+    least = world.clearance(plant.footprint(x))
+    d0 = math.hypot(gx - x[0], gy - x[1])
+    for k in range(STEPS):
+        if math.hypot(gx - x[0], gy - x[1]) <= sc.sim.goal_tolerance:
+            break
+        err = math.remainder(math.atan2(gy - x[1], gx - x[0]) - x[2], math.tau)
+        human = (0.3 * max(0.0, math.cos(err)), max(-1.2, min(1.2, 2.0 * err)))
+        out = seq.step(x, vel, human, scan=laser.scan(x, rng, k * T))
+        vel = out.plan[0]
+        x = unicycle_step(x, vel[0], vel[1], T)
+        least = min(least, world.clearance(plant.footprint(x)))
+    return least, d0 - math.hypot(gx - x[0], gy - x[1]), world.clearance(plant.footprint(x))
+
+
+def test_200_random_fields_straight_driver_zero_collisions():
+    scenes = generate_scenes("field", N_FIELDS, seed=14,
+                             params=FieldParams(driver="straight", length=(2.5, 3.5)))
+    results = [run_field(sc, i) for i, sc in enumerate(scenes)]
+    least = np.array([r[0] for r in results])
+    assert least.min() > 0.0, f"contact in fields {np.flatnonzero(least <= 0.0).tolist()}"
+    # The claim is safety, but it must not be bought by standing still: the platform gets
+    # on toward the goal (at most 1.8 m in the time given) or stops close in front of what
+    # blocks the person's straight line (alpha = 0 here: nobody steers round it).
+    progress = np.array([r[1] for r in results])
+    final = np.array([r[2] for r in results])
+    moved_or_blocked = (progress >= 1.0) | (final <= 0.15)
+    assert np.mean(moved_or_blocked) >= 0.95, np.flatnonzero(~moved_or_blocked).tolist()
