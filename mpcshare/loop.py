@@ -35,6 +35,7 @@ from mpcshare.safety.faults import FaultInjector
 from mpcshare.safety.guard import GuardOutput, SafetyGuard
 from mpcshare.safety.supervisor import SafetySupervisor
 from mpcshare.scenario import Scenario
+from mpcshare.schemes import get_scheme
 from mpcshare.sequencer import Sequencer
 from mpcshare.world import Laser, World
 
@@ -142,6 +143,12 @@ class RunResult:
     fault: str | None = None
     inputs: list[HumanInput] = field(default_factory=list)
     protective_stops: int | None = None
+    #: Steps whose plan came from the predictive sequencer's fallback (the previous plan
+    #: shifted, or the stop); None when the scheme is not predictive.
+    plan_fallbacks: int | None = None
+    #: The predictive sequencer's applied plan at each step, its poses X(0..N) as (N + 1, 3)
+    #: [m, m, rad]; None when the scheme is not predictive.
+    plans: list[np.ndarray] | None = None
 
     @property
     def final_pose(self) -> np.ndarray:
@@ -209,10 +216,13 @@ class Loop:
         Seeds the laser's noise and the human model (independent child streams).
     human : HumanSource, optional
         Replaces the human model (a scripted, recorded or real joystick source).
-    predictive : bool
-        Collaborative mode through the predictive mediator and sequencer
-        (:mod:`mpcshare.deliberative.predictive`, :mod:`mpcshare.sequencer.predictive`)
-        instead of the paper's; the modes ``human`` and ``anm`` stay the agents alone.
+
+    Notes
+    -----
+    The scenario's scheme (:mod:`mpcshare.schemes`) says which mediator and sequencer
+    collaborative mode steps: the paper's, or the predictive ones
+    (:class:`~mpcshare.predictive.PredictiveLayer`); the modes ``human`` and ``anm`` are the
+    agents alone in every scheme.
     """
 
     def __init__(
@@ -221,7 +231,6 @@ class Loop:
         mode: str = "collaborative",
         seed: int = 0,
         human: HumanSource | None = None,
-        predictive: bool = False,
     ) -> None:
         if mode not in MODES:
             raise ValueError(f"mode: must be one of {MODES}, got {mode!r}")
@@ -243,7 +252,7 @@ class Loop:
         self.guard = SafetyGuard(sc.safety, sc.platform, self.T, self.execution,
                                  points_for_sequencer=sc.sequencer.clearance is not None)
         self.predictive: PredictiveLayer | None = None
-        if predictive and mode == "collaborative":
+        if mode == "collaborative" and get_scheme(sc.scheme).layers == "predictive":
             self.predictive = PredictiveLayer(sc, self.T)
         self.goal = np.asarray(sc.goal, dtype=float)
         self.reset()
@@ -381,8 +390,11 @@ class Loop:
         return RunResult(
             scenario=sc, mode=self.mode, seed=self.seed, records=list(records),
             termination=termination, hit=hit, wall_time_s=float(wall),
-            fallbacks=int(self.sequencer.fallbacks if self.predictive is None
-                          else self.predictive.sequencer.fallbacks),
+            fallbacks=int(self.sequencer.fallbacks),
+            plan_fallbacks=(None if self.predictive is None
+                            else int(self.predictive.sequencer.fallbacks)),
+            plans=(None if self.predictive is None
+                   else list(self.predictive.plans[: len(records)])),
             backend=sc.sequencer.backend, horizon=sc.sequencer.horizon,
             final_state=self.state, fault=self.fault,
             inputs=list(self.inputs[: len(records)]),

@@ -32,11 +32,14 @@ class PredictiveLayer:
         self.platform = sc.platform
         self.v_nominal = sc.anm.v_nominal
         self.last_mediator = None
+        #: The applied plan's poses X(0..N) of every step, (N + 1, 3) each (for figures).
+        self.plans: list = []
 
     def reset(self) -> None:
         """Forget alpha, the plan and the memory."""
         self.mediator.reset()
         self.sequencer.reset()
+        self.plans = []
 
     def step(self, d, pose, vel, human, u_h, scan, fail):
         """(deliberative output with the predictive alpha, SequencerStep)."""
@@ -51,6 +54,8 @@ class PredictiveLayer:
         speed = max(abs(float(human[0])), stick * self.v_nominal)
         ps = self.sequencer.step(pose, vel, human, (speed, theta_c), med.alpha, scan=scan,
                                  fail=fail)
+        self.plans.append(ps.x)
+        # the mediated increment: the reference's first stage, X_m(1) - X(0)
         d = replace(d, alpha=med.alpha, phase=med.phase, p_h=med.p_h, p_c=med.p_c,
-                    d_h=med.d_h, d_c=med.d_c)
+                    d_h=med.d_h, d_c=med.d_c, u_m=ps.x_ref[0] - pose)
         return d, SequencerStep(ps.u, ps.u - u_h, ps.status, ps.solve_us, ps.fallback)

@@ -45,7 +45,10 @@ def summarize(res: RunResult) -> dict[str, Any]:
     the run (0 on contact); ``correction_fraction`` the fraction of steps in the correction
     phase; ``mean_alpha`` / ``max_alpha`` over all steps; ``alpha_total_variation`` and
     ``mean_intervention_m`` as :func:`mpcshare.analysis.alpha_total_variation` and
-    :func:`mpcshare.analysis.mean_intervention` compute them.
+    :func:`mpcshare.analysis.mean_intervention` compute them; ``scheme`` the scenario's
+    (:mod:`mpcshare.schemes`); ``plan_fallbacks`` the predictive sequencer's fallback steps
+    (the previous plan shifted, or the stop; None when the scheme's layers are not
+    predictive).
     """
     recs = res.records
     n = len(recs)
@@ -94,6 +97,8 @@ def summarize(res: RunResult) -> dict[str, Any]:
         out["fault"] = res.fault
     if res.protective_stops is not None:  # the protective stop is on
         out["protective_stops"] = res.protective_stops
+    out["scheme"] = res.scenario.scheme
+    out["plan_fallbacks"] = res.plan_fallbacks
     return out
 
 

@@ -39,6 +39,7 @@ from mpcshare.scenario import (
     validate_scenario,
     validation_to_input_error,
 )
+from mpcshare.schemes import SCHEMES, scheme_of, settings_of
 from mpcshare.sequencer import BackendNotFound
 
 __all__ = ["RunSpec"]
@@ -47,7 +48,6 @@ __all__ = ["RunSpec"]
 _ARGUMENT_KEYS = {
     "backend": ("sequencer.backend", "--sequencer"),
     "horizon": ("sequencer.horizon", "--horizon"),
-    "scheme": ("scheme", "--scheme"),
 }
 
 
@@ -73,8 +73,10 @@ class RunSpec:
         The sequencer's horizon M; None keeps the scenario's. Set as ``sequencer.horizon``
         after the overrides, and validated as the scenario file's value would be.
     scheme : str, optional
-        The shared-control scheme, set as the scenario's top-level ``scheme`` key after the
-        overrides; None keeps the scenario's.
+        The shared-control scheme (:mod:`mpcshare.schemes`), the scenario's top-level
+        ``scheme`` key; None keeps the scenario's. Its settings apply over the scenario's
+        own values and under the overrides (file < scheme < ``--set``; a ``scheme=NAME``
+        override still names the scheme).
     """
 
     scenario: str | Path | Scenario
@@ -108,11 +110,19 @@ class RunSpec:
         if isinstance(self.seed, bool) or not isinstance(self.seed, numbers.Integral) \
                 or self.seed < 0:
             raise InputError("argument", "--seed", f"must be an integer >= 0, got {self.seed!r}")
+        overrides = self.overrides
+        if self.scheme is not None:
+            if self.scheme not in SCHEMES:
+                raise InputError("argument", "--scheme", f"unknown scheme {self.scheme!r} "
+                                 f"(known: {', '.join(SCHEMES)})")
+            overrides = (f"scheme={self.scheme}", *overrides)
         sc = self.scenario
         if not isinstance(sc, Scenario):
-            sc = load_scenario(sc, self.overrides)
-        elif self.overrides:
-            sc = _validated(apply_overrides(_document(sc), self.overrides), sc.source, "--set")
+            sc = load_scenario(sc, overrides)
+        elif overrides:
+            doc = apply_overrides(_document(sc), settings_of(scheme_of(_document(sc),
+                                                                       overrides)))
+            sc = _validated(apply_overrides(doc, overrides), sc.source, "--set")
         args = [(key, flag, getattr(self, name)) for name, (key, flag) in _ARGUMENT_KEYS.items()
                 if getattr(self, name) is not None]
         if not args:

@@ -38,6 +38,8 @@ from mpcshare.execution.params import ControllerParams, PlatformParams
 from mpcshare.human.params import HumanParams
 from mpcshare.safety.faults import FaultKind
 from mpcshare.safety.params import SafetyParams
+from mpcshare.schemes import DEFAULT as DEFAULT_SCHEME
+from mpcshare.schemes import SCHEMES, scheme_of, settings_of
 from mpcshare.sequencer.params import SequencerParams
 from mpcshare.sequencer.predictive.params import PredictiveParams
 from mpcshare.sim_params import SimParams
@@ -110,6 +112,7 @@ class Scenario(BaseModel):
 
     name: str
     description: str = ""
+    scheme: str = DEFAULT_SCHEME
     start: Pose = (0.0, 0.0, 0.0)
     goal: Pose
     sim: SimParams = SimParams()
@@ -139,6 +142,13 @@ class Scenario(BaseModel):
                     raise ValueError(f"{key}: |{v:g}| exceeds {MAX_COORDINATE:g} (m)")
             elif abs(v) > MAX_MAGNITUDE:
                 raise ValueError(f"{key}: |{v:g}| exceeds {MAX_MAGNITUDE:g}")
+        return self
+
+    @model_validator(mode="after")
+    def _scheme_known(self) -> Scenario:
+        if not isinstance(self.scheme, str) or self.scheme not in SCHEMES:
+            raise ValueError(f"scheme: unknown scheme {self.scheme!r} (known: "
+                             f"{', '.join(SCHEMES)})")
         return self
 
     @model_validator(mode="after")
@@ -464,6 +474,10 @@ def load_scenario(
     overrides : sequence of str
         ``KEY=VALUE`` items, VALUE in TOML syntax (a bare word is a string).
 
+    The scenario's scheme (:mod:`mpcshare.schemes`: the last ``scheme=NAME`` override, the
+    file's ``scheme`` key, or the default) sets its keys over the file's own values and
+    under the overrides: file < scheme < ``--set``.
+
     Raises
     ------
     InputError
@@ -471,9 +485,10 @@ def load_scenario(
     """
     path = resolve_scenario_path(name_or_path)
     doc, base = _read_scenario(str(path), _read_bytes(path))
-    if not overrides:
+    settings = settings_of(scheme_of(doc, overrides))
+    if not overrides and not settings:
         return base  # the file's own errors name the file
-    doc = apply_overrides(doc, overrides)
+    doc = apply_overrides(apply_overrides(doc, settings), overrides)
     try:
         sc = _validate(doc, str(path))
     except InputError as e:

@@ -36,8 +36,8 @@ def recorded_inputs(n_max: int = 400) -> tuple[Any, list[dict[str, Any]]]:
     from mpcshare.loop import Loop
     from mpcshare.scenario import load_scenario
 
-    sc = load_scenario("paper-obstacles")
-    loop = Loop(sc, "collaborative", 0, predictive=True)
+    sc = load_scenario("paper-obstacles", ["scheme=predictive"])
+    loop = Loop(sc, "collaborative", 0)
     seq = loop.predictive.sequencer
     calls: list[dict[str, Any]] = []
     orig = seq.step
@@ -119,7 +119,7 @@ def run(quick: bool) -> list[dict[str, Any]]:
 
     ratios = []
     for _ in range(1 if quick else 3):
-        loop = Loop(sc, "collaborative", 0, predictive=True)
+        loop = Loop(sc, "collaborative", 0)
         res = loop.run()
         ratios.append(res.records[-1].t / res.wall_time_s)
     ratios.sort()

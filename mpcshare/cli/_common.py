@@ -15,7 +15,8 @@ if TYPE_CHECKING:
 def add_run_args(p: argparse.ArgumentParser) -> None:
     """Add the arguments of one run (``run`` and ``drive``).
 
-    The scenario, ``--mode``, ``--sequencer``, ``--horizon``, ``--seed`` and ``--set``.
+    The scenario, ``--mode``, ``--sequencer``, ``--horizon``, ``--seed``, ``--scheme`` and
+    ``--set``.
     """
     p.add_argument("scenario", help="built-in name (see `mpcshare scenarios`) or a TOML file")
     p.add_argument("--mode", choices=list(MODES), default="collaborative")
@@ -23,6 +24,9 @@ def add_run_args(p: argparse.ArgumentParser) -> None:
                    help="riccati, casadi, osqp, qpsolvers:NAME")
     p.add_argument("--horizon", type=int, default=None, help="sequencer horizon M")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--scheme", default=None,
+                   help="shared-control scheme (see `mpcshare scenarios --schemes`); "
+                        "the scenario's own by default")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario value by dotted key (repeatable)")
 
@@ -45,4 +49,4 @@ def run_spec(args: argparse.Namespace) -> RunSpec:
 
     return RunSpec(args.scenario, mode=args.mode, seed=args.seed,
                    overrides=tuple(args.overrides or ()), backend=args.backend,
-                   horizon=args.horizon)
+                   horizon=args.horizon, scheme=getattr(args, "scheme", None))

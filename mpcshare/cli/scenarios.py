@@ -10,6 +10,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     """Add ``scenarios`` to the subcommands."""
     sp = sub.add_parser("scenarios", help="list the built-in scenarios")
     sp.add_argument("--keys", action="store_true", help="list every --set KEY instead")
+    sp.add_argument("--schemes", action="store_true",
+                    help="list the shared-control schemes and the keys each sets instead")
     return sp
 
 
@@ -17,6 +19,15 @@ def handle(args: argparse.Namespace) -> int:
     """Print one line per built-in scenario (or per override key with ``--keys``)."""
     from mpcshare.scenario import builtin_scenarios, load_scenario, override_keys
 
+    if getattr(args, "schemes", False):
+        from mpcshare.schemes import DEFAULT, SCHEMES
+
+        for s in SCHEMES.values():
+            default = " (default)" if s.name == DEFAULT else ""
+            print(f"{s.name:<14} {s.layers} layers{default}: {s.description}")
+            for item in s.settings:
+                print(f"{'':<14}   sets {item}")
+        return 0
     if getattr(args, "keys", False):
         for key, tp in override_keys():
             print(f"{key:<40} {tp}")

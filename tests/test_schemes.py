@@ -1,0 +1,103 @@
+"""Schemes by name (issue 14): the registry, the scenario key, the order of settings, the CLI."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from mpcshare.errors import InputError
+from mpcshare.loop import Loop
+from mpcshare.predictive import PredictiveLayer
+from mpcshare.scenario import builtin_scenarios, load_scenario, scenario_from_dict
+from mpcshare.schemes import DEFAULT, SCHEMES, scheme_names
+
+
+def test_the_paper_scenarios_declare_the_paper_scheme():
+    for name in builtin_scenarios():
+        if name.startswith("paper-"):
+            assert load_scenario(name).scheme == "paper"
+
+
+def test_a_scenario_that_names_none_runs_the_default_predictive_scheme():
+    sc = scenario_from_dict({"name": "x", "goal": [1.0, 0.0, 0.0]})
+    assert sc.scheme == DEFAULT == "predictive"
+    assert {"paper", "predictive", "paper-stick"} <= set(scheme_names())
+
+
+def test_a_scheme_sets_its_keys_over_the_file_and_under_set():
+    # paper-limitation's file says VFH with mu_human = 0: the scheme's keys win over it ...
+    base = load_scenario("paper-limitation")
+    assert base.anm.vfh.method == "vfh" and base.anm.vfh.mu_human == 0.0
+    fix = load_scenario("paper-limitation", ["scheme=paper-stick"])
+    assert fix.scheme == "paper-stick"
+    assert (fix.anm.vfh.method, fix.anm.vfh.mu_human, fix.anm.human_direction) == (
+        "vfh+", 5.0, "stick")
+    # ... and --set wins over the scheme's
+    mine = load_scenario("paper-limitation", ["scheme=paper-stick", "anm.vfh.mu_human=2"])
+    assert mine.anm.vfh.mu_human == 2.0
+    # the last scheme= item names the scheme
+    assert load_scenario("paper-limitation", ["scheme=paper-stick",
+                                              "scheme=paper"]).anm.vfh.method == "vfh"
+
+
+def test_an_unknown_scheme_is_an_error_naming_the_key():
+    with pytest.raises(InputError) as e:
+        load_scenario("paper-obstacles", ["scheme=bogus"])
+    assert e.value.key == "scheme" and "paper" in e.value.message
+    with pytest.raises(InputError) as e:
+        scenario_from_dict({"name": "x", "goal": [1, 0, 0], "scheme": "nope"}, "f.toml")
+    assert (e.value.file, e.value.key) == ("f.toml", "scheme")
+
+
+def test_collaborative_mode_steps_the_schemes_layers_and_the_agents_alone_do_not():
+    pred = load_scenario("paper-obstacles", ["scheme=predictive"])
+    assert isinstance(Loop(pred, "collaborative").predictive, PredictiveLayer)
+    for mode in ("human", "anm"):
+        assert Loop(pred, mode).predictive is None
+    assert Loop(load_scenario("paper-obstacles"), "collaborative").predictive is None
+    assert SCHEMES["paper-stick"].layers == "paper"
+
+
+def cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "mpcshare", *args], capture_output=True,
+                          text=True, timeout=600)
+
+
+def test_cli_lists_schemes_and_rejects_an_unknown_one():
+    out = cli("scenarios", "--schemes")
+    assert out.returncode == 0
+    for name in SCHEMES:
+        assert name in out.stdout
+    assert "anm.human_direction=stick" in out.stdout
+    bad = cli("run", "paper-obstacles", "--scheme", "bogus", "--out", "/tmp/never-written")
+    assert bad.returncode == 2 and bad.stderr.startswith("error: ")
+    assert len(bad.stderr.strip().splitlines()) == 1 and "--scheme" in bad.stderr
+
+
+def test_run_with_scheme_writes_the_new_summary_keys(tmp_path):
+    out = cli("run", "paper-obstacles", "--scheme", "predictive", "--mode", "human",
+              "--out", str(tmp_path))
+    assert out.returncode == 0, out.stderr
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["scheme"] == "predictive"
+    for key in ("alpha_total_variation", "mean_intervention_m", "plan_fallbacks"):
+        assert key in s
+    assert s["alpha_total_variation"] == 0.0  # the human alone: alpha = 0 throughout
+
+
+def test_runspec_scheme_sits_between_the_file_and_the_overrides():
+    from mpcshare.runspec import RunSpec
+
+    sc = RunSpec("paper-limitation", scheme="paper-stick").load()
+    assert (sc.scheme, sc.anm.vfh.method) == ("paper-stick", "vfh+")
+    sc = RunSpec("paper-limitation", scheme="paper-stick",
+                 overrides=("anm.vfh.method=vfh",)).load()
+    assert sc.anm.vfh.method == "vfh"
+    loaded = RunSpec("paper-limitation").load()  # a loaded scenario takes it the same way
+    assert RunSpec(loaded, scheme="paper-stick").load().anm.human_direction == "stick"
+    with pytest.raises(InputError) as e:
+        RunSpec("paper-obstacles", scheme="nope").load()
+    assert (e.value.file, e.value.key) == ("argument", "--scheme")
