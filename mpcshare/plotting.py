@@ -242,7 +242,11 @@ def save_figure(fig: Figure, path: str | Path, dpi: int = 130) -> None:
 
 
 def animate_run(res: RunResult, path: str | Path, every: int = 2, fps: int = 15) -> None:
-    """Write the run as a GIF (matplotlib animation, pillow writer)."""
+    """Write the run as a GIF (matplotlib animation, pillow writer).
+
+    A run of the predictive scheme also shows each step's plan: its path and the footprint
+    where it ends at rest.
+    """
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     sc = res.scenario
@@ -258,16 +262,29 @@ def animate_run(res: RunResult, path: str | Path, every: int = 2, fps: int = 15)
     ax.add_patch(body)
     text = ax.text(0.01, 0.98, "", transform=ax.transAxes, va="top", fontsize=8)
     frames = list(range(0, len(res.records), every)) or [0]
+    plans = getattr(res, "plans", None)  # the predictive scheme's plans, drawn if there
+    (plan_line,) = ax.plot([], [], color="tab:purple", lw=1.0)
+    plan_end = patches.Rectangle((0, 0), ln, w, fc="none", ec="tab:purple", lw=0.8)
+    plan_end.set_visible(False)
+    ax.add_patch(plan_end)
 
     def update(i: int) -> Any:
         r = res.records[min(i, len(res.records) - 1)]
         trail.set_data(xy[: i + 1, 0], xy[: i + 1, 1])
+        if plans:
+            pl = plans[min(i, len(plans) - 1)]
+            plan_line.set_data(pl[:, 0], pl[:, 1])
+            ex, ey, eth = pl[-1]
+            ce, se = math.cos(eth), math.sin(eth)
+            plan_end.set_xy((ex - ce * ln / 2 + se * w / 2, ey - se * ln / 2 - ce * w / 2))
+            plan_end.set_angle(math.degrees(eth))
+            plan_end.set_visible(True)
         c, s = math.cos(r.theta), math.sin(r.theta)
         corner = (r.x - c * ln / 2 + s * w / 2, r.y - s * ln / 2 - c * w / 2)
         body.set_xy(corner)
         body.set_angle(math.degrees(r.theta))
         text.set_text(f"k={r.k}  t={r.t:.1f} s  alpha={r.alpha:.2f}  {r.phase}")
-        return trail, body, text
+        return trail, body, text, plan_line, plan_end
 
     anim = FuncAnimation(fig, update, frames=frames, blit=False)
     path = Path(path)
@@ -781,4 +798,70 @@ def plot_laser_comparison(stats: dict[str, dict[str, Any]]) -> Figure:
     a2.set_xlabel("range noise on static scenes (robust std) [mm]")
     a2.legend(fontsize=7)
     a2.set_title("noise", fontsize=9)
+    return fig
+
+
+# -- the predictive scheme (issue 14) -------------------------------------------------------
+
+
+def _draw_footprint(ax: Any, pose: Sequence[float], width: float, length: float,
+                    **style: Any) -> None:
+    x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+    c, s = math.cos(th), math.sin(th)
+    corner = (x - c * length / 2 + s * width / 2, y - s * length / 2 - c * width / 2)
+    ax.add_patch(patches.Rectangle(corner, length, width, angle=math.degrees(th), **style))
+
+
+def draw_plan(ax: Any, plan: np.ndarray, width: float, length: float,
+              color: str = "tab:purple", every: int = 6) -> None:
+    """A predicted plan: its path, and the footprint every ``every`` stages and at its end."""
+    plan = np.asarray(plan, dtype=float)
+    ax.plot(plan[:, 0], plan[:, 1], color=color, lw=0.9)
+    for j in [*range(every, len(plan) - 1, every), len(plan) - 1]:
+        _draw_footprint(ax, plan[j], width, length, fc="none", ec=color, lw=0.6,
+                        alpha=0.4 + 0.6 * (j == len(plan) - 1))
+
+
+def plot_predictive(panels: Sequence[dict[str, Any]], title: str = "") -> Figure:
+    """Fig. 10: both schemes on scenes, predicted footprints at a few steps, alpha against x.
+
+    Parameters
+    ----------
+    panels : sequence of dict
+        One column each: ``runs`` ({scheme: RunResult}), ``plans`` ([(k, (N + 1, 3) poses)]
+        of the predictive run, drawn over the world) and ``label``.
+    """
+    n = len(panels)
+    fig, axes = plt.subplots(2, n, figsize=(6.2 * n, 6.4), layout="constrained",
+                             squeeze=False, height_ratios=(1.3, 1))
+    colors = {"paper": "tab:orange", "predictive": "tab:blue"}
+    for i, p in enumerate(panels):
+        ax, ax2 = axes[0, i], axes[1, i]
+        first = next(iter(p["runs"].values()))
+        sc = first.scenario
+        draw_world(ax, sc, labels=False)
+        pl = sc.platform
+        for scheme, res in p["runs"].items():
+            xy = _trajectory(res)
+            col = colors.get(scheme, "k")
+            ax.plot(xy[:, 0], xy[:, 1], color=col, lw=1.4,
+                    label=f"{scheme}: {res.termination}" + (f" ({res.hit})" if res.hit else ""))
+            m, c = OUTCOME_MARK.get(res.termination, ("o", "k"))
+            ax.plot(xy[-1, 0], xy[-1, 1], m, color=c, ms=9, mec="k")
+            ax2.plot(res.column("x"), res.column("alpha"), color=col, lw=1.2,
+                     label=f"{scheme} (total variation "
+                           f"{float(np.abs(np.diff(res.column('alpha'))).sum()):.1f})")
+        for _, plan in p.get("plans", []):
+            draw_plan(ax, plan, pl.width, pl.length)
+        ax.plot([], [], color="tab:purple", lw=0.9, label="predicted plans (footprints)")
+        ax.set_aspect("equal")
+        ax.legend(loc="best", fontsize=7)
+        ax.set_title(p.get("label", sc.name), fontsize=9)
+        ax2.set_xlabel("x [m]")
+        ax2.set_ylabel("alpha")
+        ax2.set_ylim(-0.03, 1.08)
+        ax2.grid(alpha=0.3)
+        ax2.legend(loc="best", fontsize=7)
+    if title:
+        fig.suptitle(title, fontsize=10)
     return fig

@@ -50,7 +50,10 @@ def handle(args: argparse.Namespace) -> int:
     from mpcshare.targets import check_folder, write_error
 
     exp_dir = find_experiments_dir()
-    scripts = sorted(exp_dir.glob("fig*.py"))
+    # in the figures' order (fig6 .. fig10), not the names' (fig10 before fig6)
+    scripts = sorted(exp_dir.glob("fig*.py"),
+                     key=lambda p: (int("".join(c for c in p.stem[3:].split("_")[0]
+                                                if c.isdigit()) or 0), p.stem))
     if args.only:
         scripts = [p for p in scripts if any(o in p.stem for o in args.only)]
         if not scripts:
