@@ -216,6 +216,9 @@ class Loop:
         Seeds the laser's noise and the human model (independent child streams).
     human : HumanSource, optional
         Replaces the human model (a scripted, recorded or real joystick source).
+    predictive : bool, optional
+        Force the predictive layers on (True) or off (False) in collaborative mode; None
+        (the default): the scenario's scheme decides (the flag predates the schemes).
 
     Notes
     -----
@@ -231,6 +234,7 @@ class Loop:
         mode: str = "collaborative",
         seed: int = 0,
         human: HumanSource | None = None,
+        predictive: bool | None = None,
     ) -> None:
         if mode not in MODES:
             raise ValueError(f"mode: must be one of {MODES}, got {mode!r}")
@@ -252,7 +256,9 @@ class Loop:
         self.guard = SafetyGuard(sc.safety, sc.platform, self.T, self.execution,
                                  points_for_sequencer=sc.sequencer.clearance is not None)
         self.predictive: PredictiveLayer | None = None
-        if mode == "collaborative" and get_scheme(sc.scheme).layers == "predictive":
+        if predictive is None:  # the scheme says
+            predictive = get_scheme(sc.scheme).layers == "predictive"
+        if mode == "collaborative" and predictive:
             self.predictive = PredictiveLayer(sc, self.T)
         self.goal = np.asarray(sc.goal, dtype=float)
         self.reset()
