@@ -3,8 +3,7 @@
 Collaborative mode, ``scheme = "predictive"``, the protective stop off throughout:
 
 - **envelope**: paper-obstacles over the human's look-ahead 0.5, 0.7, 0.9, 1.2 m, tremor on
-  (0.08 RMS, as the doorway and fault studies), seeds 0..24 each (the issue asks for 50: the
-  shared machine's time allowed 25);
+  (0.08 RMS, as the doorway and fault studies), seeds 0..49 each;
 - **limitation**: paper-limitation's Monte Carlo (the ditch's offset and the person's
   steering drawn as in ``fig9_limitation.py``'s ``MC_RANGES``, seed 9);
 - **doorway**: the doorway benchmark's layout (``sweeps/doorway.toml``: tremor, lapses, the
@@ -43,7 +42,7 @@ DOOR_SET = ("human.tremor_amplitude=0.08", "human.lapse_rate=0.2", "human.lapse_
 WIDTHS = (0.60, 0.65, 0.70, 0.80, 1.00)
 OFFSETS = (0.0, 0.15, 0.30)
 ONSETS_FULL = (3.0, 12.0)
-SIZES = {"full": {"seeds": 25, "mc": 30, "door_seeds": 1, "fault_seeds": 1},
+SIZES = {"full": {"seeds": 50, "mc": 60, "door_seeds": 2, "fault_seeds": 1},
          "quick": {"seeds": 2, "mc": 2, "door_seeds": 1, "fault_seeds": 1}}
 
 
