@@ -95,7 +95,11 @@ def test_paper_doorway_through_ros_reaches_the_goal_on_the_path_of_mpcshare_run(
     stays within 1 cm of the loop's (measured: 2.8 mm with the paper's scheme, 0.9 mm with
     the predictive one, as the core on a twist base: the twist is held for the period;
     ~sync_wait keeps the stick and odometry ahead of the scan)."""
-    node, sim = _run_sim(master, ns, tmp_path, node_args=("--scheme", scheme))
+    # Without the predictive sequencer's wall-clock deadline (a solve later than 50 ms falls
+    # back): the reference and the node must not depend on how busy the machine is.
+    over = ("predictive.deadline=0",)
+    node, sim = _run_sim(master, ns, tmp_path,
+                         node_args=("--scheme", scheme, *(f"--set={o}" for o in over)))
     try:
         sim.wait(PATIENCE * 5)
     except subprocess.TimeoutExpired:
@@ -104,7 +108,7 @@ def test_paper_doorway_through_ros_reaches_the_goal_on_the_path_of_mpcshare_run(
         master.stop(node)
         master.set_param("/use_sim_time", False)
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
-    ref = Loop(load_scenario("paper-doorway"), predictive=scheme == "predictive").run()
+    ref = Loop(load_scenario("paper-doorway", over), predictive=scheme == "predictive").run()
     assert summary["termination"] == ref.termination == "goal"
     assert summary["missed"] == 0
     rows = list(csv.DictReader(open(tmp_path / "out" / "trajectory.csv")))

@@ -13,20 +13,21 @@ from typing import Any
 
 from mpcshare.bench import measure, row
 
-#: (label, scenario overrides, backend, horizon): the paper's sequencer, a QP one, and the
-#: protective stop on.
-CASES: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("riccati M=1", ()),
-    ("osqp M=10", ("sequencer.backend=osqp", "sequencer.horizon=10")),
-    ("riccati M=1, protective stop on", ("safety.protective_stop=true",)),
+#: (label, scenario overrides, predictive): the paper's scheme with its sequencer, a QP one
+#: and the protective stop, and issue 14's predictive scheme.
+CASES: tuple[tuple[str, tuple[str, ...], bool], ...] = (
+    ("paper scheme, riccati M=1", (), False),
+    ("paper scheme, osqp M=10", ("sequencer.backend=osqp", "sequencer.horizon=10"), False),
+    ("paper scheme, riccati M=1, protective stop on", ("safety.protective_stop=true",), False),
+    ("predictive scheme", (), True),
 )
 
 
-def _recorded(sc: Any) -> list[Any]:
+def _recorded(sc: Any, predictive: bool = False) -> list[Any]:
     """The messages of one run of the node on an ideal base (replayable exactly)."""
     from mpcshare.node import SharedControlNode, SimulatedRobot, feed
 
-    robot, node = SimulatedRobot(sc), SharedControlNode(sc)
+    robot, node = SimulatedRobot(sc), SharedControlNode(sc, predictive=predictive)
     out = []
     while robot.outcome() is None:
         s = robot.sense()
@@ -45,17 +46,17 @@ def run(quick: bool) -> list[dict[str, Any]]:
 
     n = 200 if quick else 1500
     rows = []
-    for label, overrides in CASES:
+    for label, overrides, predictive in CASES:
         sc = load_scenario("paper-doorway", list(overrides))
-        loop = Loop(sc, mode="collaborative", seed=0)
+        loop = Loop(sc, mode="collaborative", seed=0, predictive=predictive)
 
         def step(loop=loop) -> None:
             if loop.outcome() is not None:
                 loop.reset()
             loop.step()
 
-        msgs = _recorded(sc)
-        node = SharedControlNode(sc)
+        msgs = _recorded(sc, predictive)
+        node = SharedControlNode(sc, predictive=predictive)
         at = [0]
 
         def tick(node=node, msgs=msgs, at=at) -> None:
@@ -69,7 +70,8 @@ def run(quick: bool) -> list[dict[str, Any]]:
 
         s_med, s_p99 = measure(step, n)
         t_med, t_p99 = measure(tick, n)
-        be, M = sc.sequencer.backend, sc.sequencer.horizon
+        be, M = ("predictive", None) if predictive else (sc.sequencer.backend,
+                                                          sc.sequencer.horizon)
         rows.append(row(f"loop step: paper-doorway collaborative, {label}", s_med, s_p99,
                         backend=be, M=M))
         rows.append(row(f"node tick: paper-doorway collaborative, {label} "

@@ -18,8 +18,11 @@ def run(quick: bool) -> list[dict[str, Any]]:
     """Median and p99 of the scan-to-cmd_vel latency, in [us] like every row."""
     from mpcshare.ros.latency import measure_latency
 
-    r = measure_latency(100 if quick else 600)
-    return [row(f"ros: /scan -> /cmd_vel through roscore at 10 Hz, paper-doorway "
-                f"({r['count']} scans, {r['missed']} unanswered, max {r['max_ms']:.1f} ms)",
-                r["median_ms"] * 1e3, r["p99_ms"] * 1e3, backend="riccati", M=1,
-                constrained=False)]
+    rows = []
+    for scheme in ("paper", "predictive"):
+        r = measure_latency(100 if quick else 600, extra=("--scheme", scheme))
+        rows.append(row(f"ros: /scan -> /cmd_vel through roscore at 10 Hz, paper-doorway, "
+                        f"{scheme} scheme ({r['count']} scans, {r['missed']} unanswered, "
+                        f"max {r['max_ms']:.1f} ms)", r["median_ms"] * 1e3, r["p99_ms"] * 1e3,
+                        backend="predictive" if scheme == "predictive" else "riccati"))
+    return rows

@@ -49,6 +49,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
     p = rs.add_parser("latency", help="scan -> cmd_vel latency of a running node")
     p.add_argument("--count", type=int, default=300)
+    p.add_argument("--scheme", default="paper", help="the node's scheme: paper, predictive")
     p.add_argument("--json", default=None, metavar="FILE")
     p.set_defaults(ros_func=_cmd_latency)
     return sp
@@ -80,4 +81,4 @@ def _cmd_sim(args: argparse.Namespace) -> int:
 def _cmd_latency(args: argparse.Namespace) -> int:
     from mpcshare.ros.latency import main_latency
 
-    return main_latency(args.count, args.json)
+    return main_latency(args.count, args.json, args.scheme)

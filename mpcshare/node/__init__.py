@@ -5,11 +5,11 @@ one ``(v, omega)`` per period; :class:`SimulatedRobot` gives it the simulator's 
 plant. :mod:`mpcshare.ros` is the ROS 1 transport of both.
 """
 
-from mpcshare.node.core import NodeStatus, SharedControlNode
+from mpcshare.node.core import SCHEMES, NodeStatus, SharedControlNode
 from mpcshare.node.params import NodeParams
 from mpcshare.node.robot import NodeRun, Sensed, SimulatedRobot, feed, run_node
 
 __all__ = [
-    "NodeParams", "NodeRun", "NodeStatus", "Sensed", "SharedControlNode", "SimulatedRobot", "feed",
-    "run_node",
+    "SCHEMES", "NodeParams", "NodeRun", "NodeStatus", "Sensed", "SharedControlNode",
+    "SimulatedRobot", "feed", "run_node",
 ]

@@ -123,13 +123,18 @@ def _probe(m: Any, node: Any, count: int, rate: float, scenario: str) -> dict[st
             "max_ms": float(a.max())}
 
 
-def main_latency(count: int, json_path: str | None) -> int:
+def main_latency(count: int, json_path: str | None, scheme: str = "paper") -> int:
     """Print (and optionally write) the latency statistics."""
     from mpcshare.errors import InputError
+    from mpcshare.node import SCHEMES
 
     if count < 10:
         raise InputError("argument", "--count", "must be >= 10")
-    res = measure_latency(count)
+    if scheme not in SCHEMES:
+        raise InputError("argument", "--scheme",
+                         f"unknown scheme {scheme!r} (available: {', '.join(SCHEMES)})")
+    res = measure_latency(count, extra=("--scheme", scheme))
+    res["scheme"] = scheme
     text = json.dumps(res)
     print(text)
     if json_path:

@@ -22,6 +22,10 @@ from mpcshare.world.scan import LaserScan
 
 _COMPARED = [f.name for f in fields(StepRecord) if f.name not in ("clearance", "solve_us")]
 
+# The predictive sequencer falls back when a solve takes longer than its wall-clock deadline
+# (50 ms): on a busy machine the loop and the node would then differ by the machine's load.
+_NO_DEADLINE = ["predictive.deadline=0"]
+
 # The loop's pieces in use: a fault, the protective stop with the speed limit, each mode,
 # and the predictive scheme ("predictive": collaborative through Loop(predictive=True)).
 CASES = {
@@ -34,8 +38,8 @@ CASES = {
     "doorway-stale-stick": ("paper-doorway", "collaborative",
                             ['faults=[{kind="joystick_stale", start=3.0, duration=1.0}]']),
     "obstacles": ("paper-obstacles", "collaborative", []),
-    "doorway-predictive": ("paper-doorway", "predictive", []),
-    "obstacles-predictive": ("paper-obstacles", "predictive", []),
+    "doorway-predictive": ("paper-doorway", "predictive", _NO_DEADLINE),
+    "obstacles-predictive": ("paper-obstacles", "predictive", _NO_DEADLINE),
 }
 
 
