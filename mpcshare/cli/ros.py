@@ -29,7 +29,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                    help="platform and parameters (default: ~scenario, else paper-doorway)")
     p.add_argument("--mode", choices=["collaborative", "human", "anm"], default=None)
     p.add_argument("--scheme", default=None,
-                   help="shared-control scheme: paper (default, or ~scheme), predictive")
+                   help="shared-control scheme (default: ~scheme, else the scenario's)")
     p.add_argument("--set", dest="overrides", action="append", default=[],
                    metavar="KEY=VALUE", help="override a scenario value (after ~ params)")
     p.set_defaults(ros_func=_cmd_node)

@@ -48,7 +48,6 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from mpcshare.deliberative import DeliberativeLayer
-from mpcshare.errors import InputError
 from mpcshare.execution import ExecutionLayer, ExecutionOutput, UnicycleState
 from mpcshare.human import HumanInput, arc_increment, joystick_to_command
 from mpcshare.loop import MODES, Loop, StepRecord, step_record
@@ -59,13 +58,14 @@ from mpcshare.safety.faults import FaultInjector
 from mpcshare.safety.guard import SafetyGuard
 from mpcshare.safety.supervisor import SafetySupervisor
 from mpcshare.scenario import Scenario
+from mpcshare.schemes import scheme_names
 from mpcshare.sequencer import Sequencer
 from mpcshare.world.scan import LaserScan
 
 __all__ = ["SCHEMES", "NodeStatus", "SharedControlNode"]
 
-#: The shared-control schemes a node runs: the paper's, and issue 14's predictive one.
-SCHEMES = ("paper", "predictive")
+#: The shared-control schemes a node runs: every registered one (:mod:`mpcshare.schemes`).
+SCHEMES = tuple(scheme_names())
 
 _TAU = 2.0 * math.pi
 
@@ -129,8 +129,9 @@ class SharedControlNode:
     goal : sequence of float, optional
         (3,) the ANM's destination [m, m, rad] in the odometry's frame; default the
         scenario's goal.
-    predictive : bool
-        The predictive scheme in collaborative mode, as ``Loop(..., predictive=True)``.
+    predictive : bool, optional
+        Overrides the scenario's scheme as ``Loop(..., predictive=...)`` does (None: the
+        scheme decides).
     loop : Loop, optional
         The loop whose layers to use (its scenario and mode win over the arguments); see
         :meth:`from_spec`.
@@ -143,7 +144,7 @@ class SharedControlNode:
         params: NodeParams | None = None,
         t0: float = 0.0,
         goal: Sequence[float] | None = None,
-        predictive: bool = False,
+        predictive: bool | None = None,
         loop: Loop | None = None,
     ) -> None:
         if mode not in MODES:
@@ -175,24 +176,17 @@ class SharedControlNode:
         self.reset()
 
     @classmethod
-    def from_spec(cls, spec: RunSpec, scheme: str = "paper", **kw: object) -> SharedControlNode:
-        """A node on the loop of a :class:`~mpcshare.runspec.RunSpec` and a scheme.
+    def from_spec(cls, spec: RunSpec, scheme: str | None = None,
+                  **kw: object) -> SharedControlNode:
+        """A node on the loop of a :class:`~mpcshare.runspec.RunSpec`, and a scheme.
 
-        ``scheme`` is one of :data:`SCHEMES`; once the scenario has a ``scheme`` key the
-        spec's loop decides the layers, until then "predictive" is the loop's flag. Bad
-        input is an :class:`~mpcshare.errors.InputError`, as for every entry point.
+        ``scheme`` (one of :data:`SCHEMES`) overrides the scenario's, as ``--scheme`` does;
+        None: the scenario's. Bad input is an :class:`~mpcshare.errors.InputError`, as for
+        every entry point.
         """
         from dataclasses import replace as _replace
 
-        if scheme not in SCHEMES:
-            raise InputError("argument", "--scheme",
-                             f"unknown scheme {scheme!r} (available: {', '.join(SCHEMES)})")
-        if "scheme" in Scenario.model_fields:
-            loop = _replace(spec, scheme=scheme).make_loop()
-        elif scheme == "predictive":
-            loop = Loop(spec.load(), mode=spec.mode, seed=0, predictive=True)
-        else:
-            loop = spec.make_loop()
+        loop = (spec if scheme is None else _replace(spec, scheme=scheme)).make_loop()
         return cls(loop.scenario, loop.mode, loop=loop, **kw)  # type: ignore[arg-type]
 
     def reset(self, t0: float | None = None) -> None:

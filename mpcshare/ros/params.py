@@ -36,7 +36,7 @@ TOPICS = {
 NODE_KEYS: dict[str, Any] = {
     "scenario": "paper-doorway",
     "mode": "collaborative",
-    "scheme": "paper",  # or "predictive" (mpcshare.node.SCHEMES)
+    "scheme": None,  # None: the scenario's; or a name of mpcshare.node.SCHEMES
     "human_input": "joy",  # joy: sensor_msgs/Joy on topics.joy; twist: Twist on cmd_vel_human
     "tick": "scan",  # scan: tick on each scan (low latency); timer: every T
     "joy.linear_axis": 1,
@@ -87,7 +87,7 @@ class RosNodeConfig:
 
     scenario: str
     mode: str
-    scheme: str
+    scheme: str | None
     overrides: tuple[str, ...]
     node: NodeParams
     topics: dict[str, str] = field(default_factory=dict)
@@ -107,8 +107,10 @@ def config_from_params(private: Mapping[str, Any], scenario: str | None = None,
     """
     flat = flatten(private)
     vals = {k: flat.pop(k, d) for k, d in NODE_KEYS.items()}
-    for key in ("mode", "scheme", "human_input", "tick"):
+    for key in ("mode", "human_input", "tick"):
         vals[key] = str(vals[key])
+    if vals["scheme"] is not None:
+        vals["scheme"] = str(vals["scheme"])
     if scheme is not None:
         vals["scheme"] = scheme
     choices = {"mode": ("collaborative", "human", "anm"), "human_input": ("joy", "twist"),

@@ -16,7 +16,6 @@ import pytest
 
 from mpcshare.loop import Loop, StepRecord
 from mpcshare.node import NodeParams, SharedControlNode, SimulatedRobot, feed, run_node
-from mpcshare.runspec import RunSpec
 from mpcshare.scenario import load_scenario
 from mpcshare.world.scan import LaserScan
 
@@ -62,13 +61,16 @@ def test_node_on_an_ideal_base_reproduces_the_loop_record_for_record(case):
             assert getattr(a, key) == getattr(b, key), (a.k, key)
 
 
-def test_paper_doorway_through_a_twist_base_keeps_the_outcome_and_the_path_within_1cm():
+@pytest.mark.parametrize("predictive", [False, True])
+def test_paper_doorway_through_a_twist_base_keeps_the_outcome_and_the_path_within_1cm(
+        predictive):
     """A robot's base holds each cmd_vel for the period (no inner-loop profile): paper-
     doorway still reaches the goal in the same number of steps and the path stays within
-    1 cm of `mpcshare run`'s (2.8 mm measured)."""
-    sc = load_scenario("paper-doorway")
-    ref = RunSpec(sc).make_loop().run()
-    got = run_node(SharedControlNode(sc), SimulatedRobot(sc), "twist")
+    1 cm of `mpcshare run`'s (measured: 2.8 mm with the paper's scheme, 0.9 mm with the
+    predictive one)."""
+    sc = load_scenario("paper-doorway", _NO_DEADLINE)
+    ref = Loop(sc, predictive=predictive).run()
+    got = run_node(SharedControlNode(sc, predictive=predictive), SimulatedRobot(sc), "twist")
     assert got.termination == ref.termination == "goal"
     assert abs(len(got.records) - len(ref.records)) <= 2
     n = min(len(got.records), len(ref.records))
@@ -277,3 +279,13 @@ def test_the_bench_replays_recorded_messages_to_the_same_commands(doorway):
         feed(node, s)
         again.append(node.tick(s.t))
     assert first == again and len(first) > 100
+
+
+def test_the_node_runs_the_scheme_its_spec_names():
+    from mpcshare.runspec import RunSpec
+
+    spec = RunSpec("paper-doorway")
+    assert SharedControlNode.from_spec(spec, "paper").predictive is None
+    assert SharedControlNode.from_spec(spec, "predictive").predictive is not None
+    loop = spec.make_loop()  # the scenario's own scheme, as the loop takes it
+    assert (SharedControlNode.from_spec(spec).predictive is None) == (loop.predictive is None)
