@@ -623,8 +623,9 @@ def plot_rates_and_spreads(
             hi = np.array([cells[groups[i]]["hi"] for i in have], dtype=float)
             pos = x[have] + (k - (len(series) - 1) / 2) * width
             ax.bar(pos, r, width * 0.9, color=f"C{k}", label=s if j == 0 else None)
-            ax.errorbar(pos, r, yerr=[r - lo, hi - r], fmt="none", ecolor="black", lw=0.8,
-                        capsize=2)
+            # Clipped at 0: a Wilson bound of 0 / 1 can sit a rounding error past the rate.
+            err = np.clip(np.nan_to_num([r - lo, hi - r]), 0.0, None)
+            ax.errorbar(pos, r, yerr=err, fmt="none", ecolor="black", lw=0.8, capsize=2)
         ax.set_xticks(x, groups, rotation=30, ha="right", fontsize=7)
         ax.set_ylim(0.0, 1.04)
         ax.set_title(label, fontsize=8)
