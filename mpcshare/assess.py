@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from mpcshare.analysis import alpha_total_variation
 from mpcshare.deliberative.mediator import NO_MOTION
 from mpcshare.human import HumanInput, arc_increment, joystick_to_command
 from mpcshare.safety.supervisor import limit_increment
@@ -279,7 +280,7 @@ def summarize_assessment(res: AssessResult) -> dict[str, Any]:
         "T": res.T,
         "mean_alpha": float(alpha.mean()) if n else 0.0,
         "max_alpha": float(alpha.max()) if n else 0.0,
-        "alpha_total_variation": float(np.abs(np.diff(alpha)).sum()) if n > 1 else 0.0,
+        "alpha_total_variation": alpha_total_variation(alpha),
         "correction_fraction": float(np.mean(col("phase") == "correction")) if n else 0.0,
         "stopped_fraction": float(np.mean(col("stopped"))) if n else 0.0,
         "would_hit_fraction": float(np.mean(col("would_hit"))) if n else 0.0,

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from mpcshare.analysis import alpha_total_variation
 from mpcshare.sweep.study import wilson_interval
 
 #: A freeze: less than this displacement in [m] over FREEZE_S, away from the goal.
@@ -92,7 +93,7 @@ def trial_outcome(res: Any) -> dict[str, Any]:
         "freeze": freeze,
         "steps": n,
         "mean_alpha": float(alpha.mean()) if n else 0.0,
-        "alpha_total_variation": float(np.abs(np.diff(alpha)).sum()) if n > 1 else 0.0,
+        "alpha_total_variation": alpha_total_variation(alpha),
         "mean_intervention_m": float(du.mean()) if n else 0.0,
         "min_clearance_m": float(min(clear)) if clear else math.nan,
         "path_length_m": float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if n > 1 else 0.0,
