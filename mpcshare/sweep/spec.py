@@ -30,9 +30,41 @@ Keys are the scenario's dotted keys, as ``mpcshare run --set`` takes them (TOML 
 quoted or not, mean the same). Every key and value is validated against the base scenario
 before any trial runs (:func:`load_spec`). ``[random]`` ranges are sampled jointly: all
 have the same ``n``, and sample ``i`` takes the ``i``-th draw of every key (uniform on
-``[low, high)``, or log-uniform with ``log = true``), drawn in sorted key order from
+``[low, high)``, or log-uniform with ``log = true``) from
 ``numpy.random.default_rng(sample_seed)``. The same seeds run in every cell (common random
 numbers across cells).
+
+The order of the draws, ``sample_order``:
+
+- ``"key"`` (the default): key by key in sorted order, all ``n`` draws of one key
+  (``rng.uniform(low, high, size=n)``) before the next key's;
+- ``"trial"``: sample by sample, and within a sample the keys in the order the file writes
+  them (one ``rng.uniform(low, high)`` each). The first ``m`` samples are then the same
+  whatever ``n`` is, and a script that drew ``for i in range(n): for key in keys`` is
+  reproduced exactly.
+
+Draw variables and derived keys: a ``[random]`` key without a dot is a *variable*, drawn
+like the others but not a scenario key (the scenario has no top-level number). A
+``[derived]`` table computes scenario keys from the variables, one expression per key
+(:mod:`mpcshare.sweep.derived`: numbers, the variables, ``+ - * /``, lists, ``round``,
+``min``, ``max``, ``abs``, ``sqrt``, ``exp``, ``log``, ``sin``, ``cos``, ``floor``,
+``ceil``; nothing else parses)::
+
+    sample_order = "trial"
+    seeds = "sample"                    # sample i runs with seed seed_base + i
+
+    [random]
+    edge = { low = 0.35, high = 0.80, n = 200 }
+    turn = { low = 0.3, high = 1.0, n = 200 }
+
+    [derived]
+    "human.avoid_turn" = "round(turn, 4)"
+    "goal" = "[5.0, round(edge, 4), 0.0]"        # a list of numbers
+
+Every variable must be used by a derived key; the variables' values are recorded with each
+trial (:attr:`Trial.draws`, a store column each) and enter its key. ``seeds = "sample"``
+gives each sample its own seed instead of running every seed in every sample (it needs
+``[random]``; ``seed_base`` is the first seed).
 
 A spec expands into at most ``max_trials`` trials (default :data:`MAX_TRIALS`; a spec may
 raise it up to :data:`HARD_MAX_TRIALS`, beyond which the trial list does not fit in memory):
@@ -59,7 +91,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -74,6 +106,7 @@ from mpcshare.scenario import (
     read_toml,
     validation_to_input_error,
 )
+from mpcshare.sweep.derived import FUNCTIONS, Expression, compile_expression
 
 #: The trial function a spec runs unless it names another (``module:function``).
 DEFAULT_TRIAL = "mpcshare.runner:run_trial"
@@ -84,6 +117,7 @@ _TRIAL_RE = re.compile(r"^mpcshare(\.[A-Za-z_]\w*)*:[A-Za-z]\w*$")
 MAX_TRIALS = 100_000
 HARD_MAX_TRIALS = 1_000_000
 _RANGE_KEYS = frozenset({"low", "high", "n", "log"})
+_VARIABLE_RE = re.compile(r"^[A-Za-z_]\w*$", re.ASCII)
 
 
 class RandomRange(BaseModel):
@@ -113,14 +147,16 @@ class SweepFile(BaseModel):
     scenario: str
     description: str = ""
     modes: list[Mode] = Field(default_factory=lambda: ["collaborative"], min_length=1)
-    seeds: int | list[int] = 1
+    seeds: int | list[int] | Literal["sample"] = 1
     seed_base: int | None = None
     sample_seed: int = Field(default=0, ge=0)
+    sample_order: Literal["key", "trial"] = "key"
     backend: str | None = None
     horizon: int | None = Field(default=None, ge=1)
     set: dict[str, Any] | list[str] = Field(default_factory=dict)
     grid: dict[str, Any] = Field(default_factory=dict)
     random: dict[str, Any] = Field(default_factory=dict)
+    derived: dict[str, Any] = Field(default_factory=dict)
     trial: str | None = None
     max_trials: int = Field(default=MAX_TRIALS, ge=1, le=HARD_MAX_TRIALS)
 
@@ -147,6 +183,11 @@ class Trial:
         Sequencer backend passed to the trial function (None: the scenario's).
     horizon : int or None
         Sequencer horizon M passed to the trial function (None: the scenario's).
+    draws : dict
+        The sample's draw variables (``[random]`` keys without a dot), name -> value:
+        not overrides, but what the derived keys were computed from.
+    sample : int or None
+        Index of the trial's ``[random]`` sample (None without ``[random]``).
     """
 
     key: str
@@ -157,6 +198,8 @@ class Trial:
     params: dict[str, Any]
     backend: str | None = None
     horizon: int | None = None
+    draws: dict[str, float] = field(default_factory=dict)
+    sample: int | None = None
 
     @property
     def overrides(self) -> list[str]:
@@ -191,8 +234,15 @@ class Sweep:
     grid : dict
         Dotted key -> tuple of values.
     random : dict
-        Dotted key -> :class:`RandomRange`.
+        Key -> :class:`RandomRange`, in the file's order: dotted scenario keys, and draw
+        variables (no dot).
+    derived : dict
+        Dotted key -> :class:`~mpcshare.sweep.derived.Expression` over the variables.
     sample_seed : int
+    sample_order : str
+        ``"key"`` or ``"trial"`` (see the module docstring).
+    seed_per_sample : bool
+        ``seeds = "sample"``: sample ``i`` runs with seed ``seeds[0] + i`` only.
     backend : str or None
     horizon : int or None
     trial : str
@@ -209,21 +259,33 @@ class Sweep:
     fixed: dict[str, Any] = field(default_factory=dict)
     grid: dict[str, tuple[Any, ...]] = field(default_factory=dict)
     random: dict[str, RandomRange] = field(default_factory=dict)
+    derived: dict[str, Expression] = field(default_factory=dict)
     sample_seed: int = 0
+    sample_order: str = "key"
+    seed_per_sample: bool = False
     backend: str | None = None
     horizon: int | None = None
     trial: str = DEFAULT_TRIAL
     description: str = ""
 
     @property
+    def variables(self) -> tuple[str, ...]:
+        """The draw variables: ``[random]`` keys without a dot, in the file's order."""
+        return tuple(k for k in self.random if is_variable(k))
+
+    @property
     def swept_keys(self) -> tuple[str, ...]:
-        """The grid and random keys, sorted."""
-        return tuple(sorted([*self.grid, *self.random]))
+        """The scenario keys a cell sets (grid, random and derived), sorted."""
+        return tuple(sorted([*self.grid, *self._random_keys, *self.derived]))
 
     @property
     def param_keys(self) -> tuple[str, ...]:
-        """Every overridden key (fixed and swept), sorted."""
-        return tuple(sorted([*self.fixed, *self.grid, *self.random]))
+        """Every overridden key (fixed, swept and derived), sorted."""
+        return tuple(sorted([*self.fixed, *self.swept_keys]))
+
+    @property
+    def _random_keys(self) -> list[str]:
+        return [k for k in self.random if not is_variable(k)]
 
     def canonical(self) -> dict[str, Any]:
         """The spec as canonical plain data: what :attr:`spec_hash` hashes."""
@@ -239,7 +301,20 @@ class Sweep:
             "backend": self.backend,
             "horizon": self.horizon,
             "trial": self.trial,
-        }
+        } | self._canonical_extras()
+
+    def _canonical_extras(self) -> dict[str, Any]:
+        """The features a spec uses beyond the first format (absent: the old hash stays)."""
+        out: dict[str, Any] = {}
+        if self.sample_order != "key":
+            out["sample_order"] = self.sample_order
+            out["random_order"] = list(self.random)
+        if self.derived:
+            out["derived"] = {k: e.text for k, e in sorted(self.derived.items())}
+        if self.seed_per_sample:
+            out["seeds"] = "sample"
+            out["seed_base"] = self.seeds[0]
+        return out
 
     @cached_property
     def spec_hash(self) -> str:
@@ -247,37 +322,59 @@ class Sweep:
         return _digest(self.canonical())
 
     @cached_property
-    def samples(self) -> tuple[dict[str, float], ...]:
-        """The ``[random]`` samples: ``n`` dicts of key -> value (one empty dict if none)."""
-        return draw_samples(self.random, np.random.default_rng(self.sample_seed))
+    def draws(self) -> tuple[dict[str, float], ...]:
+        """Every ``[random]`` key's draw (variables too): ``n`` dicts of key -> value.
+
+        One empty dict if there is no ``[random]``.
+        """
+        return draw_samples(self.random, np.random.default_rng(self.sample_seed),
+                            self.sample_order)
+
+    @cached_property
+    def samples(self) -> tuple[dict[str, Any], ...]:
+        """The overrides each ``[random]`` sample adds: its dotted keys and derived keys."""
+        return tuple(sample_overrides(d, self.derived) for d in self.draws)
 
     def cells(self) -> Iterator[dict[str, Any]]:
         """Every (grid point, random sample) as the overrides it adds, in a fixed order."""
+        for _, cell, _ in self._cells():
+            yield cell
+
+    def _cells(self) -> Iterator[tuple[int, dict[str, Any], dict[str, float]]]:
+        """(sample index, overrides, draw variables) of every cell, in a fixed order."""
         keys = sorted(self.grid)
+        variables = self.variables
         for values in itertools.product(*(self.grid[k] for k in keys)):
             point = dict(zip(keys, values, strict=True))
-            for sample in self.samples:
-                yield {**point, **sample}
+            for i, (sample, drawn) in enumerate(zip(self.samples, self.draws, strict=True)):
+                yield i, {**point, **sample}, {k: drawn[k] for k in variables}
 
     def n_trials(self) -> int:
         """Number of trials, without building them."""
         n_grid = math.prod(len(v) for v in self.grid.values())
-        return n_grid * len(self.samples) * len(self.modes) * len(self.seeds)
+        n_seeds = 1 if self.seed_per_sample else len(self.seeds)
+        return n_grid * len(self.samples) * len(self.modes) * n_seeds
 
     def trials(self) -> list[Trial]:
-        """The trials, product ``grid x samples x modes x seeds`` in that nesting order."""
+        """The trials, product ``grid x samples x modes x seeds`` in that nesting order.
+
+        With ``seeds = "sample"``: ``grid x samples x modes``, sample ``i`` on seed
+        ``seeds[0] + i``.
+        """
         out: list[Trial] = []
-        for cell in self.cells():
+        for i, cell, drawn in self._cells():
             params = {**self.fixed, **cell}
+            seeds = (self.seeds[0] + i,) if self.seed_per_sample else self.seeds
+            sample = i if self.random else None
             for mode in self.modes:
-                for seed in self.seeds:
+                for seed in seeds:
                     key = trial_key(
                         self.scenario_sha256, mode, seed, params, self.backend, self.horizon,
-                        self.trial,
+                        self.trial, drawn,
                     )
                     out.append(
                         Trial(key, len(out), self.scenario_ref, mode, seed, dict(params),
-                              self.backend, self.horizon)
+                              self.backend, self.horizon, dict(drawn), sample)
                     )
         return out
 
@@ -349,13 +446,16 @@ def trial_key(
     backend: str | None,
     horizon: int | None,
     trial: str = DEFAULT_TRIAL,
+    draws: dict[str, float] | None = None,
 ) -> str:
     """Stable key of a trial: a hash of everything that determines its outcome.
 
     The base scenario enters by the hash of its file, so editing the file gives new keys;
-    the code does not (rows record the package version and git revision instead).
+    the code does not (rows record the package version and git revision instead). Draw
+    variables (``draws``) enter too, so that two samples whose derived keys round to the
+    same values stay two trials; without them the key is what it always was.
     """
-    return _digest({
+    fields: dict[str, Any] = {
         "scenario_sha256": scenario_sha256,
         "mode": mode,
         "seed": int(seed),
@@ -363,20 +463,48 @@ def trial_key(
         "backend": backend,
         "horizon": horizon,
         "trial": trial,
-    })
+    }
+    if draws:
+        fields["draws"] = draws
+    return _digest(fields)
+
+
+def is_variable(key: str) -> bool:
+    """A ``[random]`` key without a dot: a draw variable for ``[derived]``, not a scenario key."""
+    return "." not in key
+
+
+def sample_overrides(drawn: dict[str, float], derived: dict[str, Expression]) -> dict[str, Any]:
+    """The overrides of one sample: its dotted ``[random]`` keys, then its derived keys.
+
+    Raises
+    ------
+    ValueError
+        ``KEY: message`` if a derived expression cannot be computed for this sample.
+    """
+    out: dict[str, Any] = {k: v for k, v in drawn.items() if not is_variable(k)}
+    for key, expr in derived.items():
+        try:
+            out[key] = expr.evaluate(drawn)
+        except ValueError as e:
+            raise ValueError(f"{key}: {e}") from None
+    return out
 
 
 def draw_samples(
-    ranges: dict[str, RandomRange], rng: np.random.Generator
+    ranges: dict[str, RandomRange], rng: np.random.Generator, order: str = "key"
 ) -> tuple[dict[str, float], ...]:
     """Draw the joint ``[random]`` samples.
 
     Parameters
     ----------
     ranges : dict
-        Dotted key -> range; every range has the same ``n``.
+        Key -> range; every range has the same ``n``.
     rng : numpy.random.Generator
-        The source of randomness; keys draw in sorted order, ``n`` values each.
+        The source of randomness.
+    order : {"key", "trial"}
+        ``"key"``: keys in sorted order, ``n`` values each (``rng.uniform(size=n)``);
+        ``"trial"``: sample by sample, the keys in ``ranges``' order, one value each.
 
     Returns
     -------
@@ -385,6 +513,11 @@ def draw_samples(
     """
     if not ranges:
         return ({},)
+    if order == "trial":
+        n = next(iter(ranges.values())).n
+        return tuple({k: _draw_one(r, rng) for k, r in ranges.items()} for _ in range(n))
+    if order != "key":
+        raise ValueError(f"unknown sample order {order!r}")
     columns: dict[str, list[float]] = {}
     for key in sorted(ranges):
         r = ranges[key]
@@ -395,6 +528,13 @@ def draw_samples(
         columns[key] = [float(x) for x in draws]
     n = len(next(iter(columns.values())))
     return tuple({k: columns[k][i] for k in columns} for i in range(n))
+
+
+def _draw_one(r: RandomRange, rng: np.random.Generator) -> float:
+    """One draw of a range (``sample_order = "trial"``)."""
+    if r.log:
+        return float(np.exp(rng.uniform(math.log(r.low), math.log(r.high))))
+    return float(rng.uniform(r.low, r.high))
 
 
 def _flatten(
@@ -536,23 +676,77 @@ def spec_from_dict(
     InputError
         Naming ``source`` and the dotted key of the first problem: an unknown key (in the
         spec or the scenario), an empty or non-list grid entry, a value of the wrong type,
-        an unknown mode, a bad range.
+        an unknown mode, a bad range, a derived expression that does not parse or cannot
+        be computed for a sample.
     """
     file = source
     try:
         raw = SweepFile.model_validate(doc)
     except ValidationError as e:
         err = validation_to_input_error(file, e)
-        key = re.sub(r"\.(int|list\[int\]|dict\[str,any\]|list\[str\])(?=\.|$)", "",
-                     err.key, flags=re.IGNORECASE)
+        key = re.sub(r"\.(int|list\[int\]|dict\[str,any\]|list\[str\]|literal\[[^\]]*\])"
+                     r"(?=\.|$)", "", err.key, flags=re.IGNORECASE)
         raise InputError(file, key, err.message) from None
 
     bdir = Path(base_dir) if base_dir is not None else Path.cwd()
     ref, scenario_path = _resolve_base(raw.scenario, bdir, file)
-
     if len(set(raw.modes)) != len(raw.modes):
         raise InputError(file, "modes", "a mode is listed twice")
-    if isinstance(raw.seeds, int):
+    seeds = _seeds(file, raw)
+    _check_trial_name(file, raw.trial)
+    fixed = _fixed(file, raw.set)
+    grid = _grid(file, raw.grid)
+    random = _random(file, raw.random)
+    derived = _derived(file, raw.derived, random)
+    if raw.seeds == "sample" and not random:
+        raise InputError(file, "seeds", '"sample" gives each [random] sample its seed: '
+                         "the spec has no [random]")
+
+    n_samples = next(iter(random.values())).n if random else 1
+    n_seeds = 1 if raw.seeds == "sample" else len(seeds)
+    n_trials = math.prod(len(v) for v in grid.values()) * n_samples * len(raw.modes) * n_seeds
+    if n_trials > raw.max_trials:
+        raise InputError(file, "max_trials", _too_many(n_trials, raw.max_trials))
+
+    keys = {"set": fixed, "grid": grid,
+            "random": {k: r for k, r in random.items() if not is_variable(k)},
+            "derived": derived}
+    _check_disjoint(file, keys)
+    _check_aliases(file, ref, keys)
+    owners = {k: section for section, ks in keys.items() for k in ks}
+    fixed_items = _validate_keys(file, ref, raw, fixed, grid, keys["random"], owners)
+
+    sweep = Sweep(
+        source=file,
+        scenario=raw.scenario,
+        scenario_ref=ref,
+        scenario_sha256=_hash_file(scenario_path),
+        modes=tuple(raw.modes),
+        seeds=seeds,
+        fixed=fixed,
+        grid=grid,
+        random=random,
+        derived=derived,
+        sample_seed=raw.sample_seed,
+        sample_order=raw.sample_order,
+        seed_per_sample=raw.seeds == "sample",
+        backend=raw.backend,
+        horizon=raw.horizon,
+        trial=raw.trial or DEFAULT_TRIAL,
+        description=raw.description,
+    )
+    samples = _computed_samples(file, sweep) if random else ()
+    # Combinations: values valid alone may clash together; check every pair of factors.
+    for cell in _pairs(grid, samples, every_sample=bool(derived)):
+        _validate_overrides(file, ref, fixed_items, cell, owners)
+    return sweep
+
+
+def _seeds(file: str, raw: SweepFile) -> tuple[int, ...]:
+    """The seeds: a count from ``seed_base``, a list, or ``"sample"`` (the first seed)."""
+    if raw.seeds == "sample":
+        seeds: tuple[int, ...] = (raw.seed_base or 0,)
+    elif isinstance(raw.seeds, int):
         if raw.seeds < 1:
             raise InputError(file, "seeds", "a count of seeds must be at least 1")
         if raw.seeds * len(raw.modes) > raw.max_trials:
@@ -568,22 +762,31 @@ def spec_from_dict(
             raise InputError(file, "seeds", "a seed is listed twice")
         seeds = tuple(raw.seeds)
     if any(s < 0 for s in seeds):
-        raise InputError(file, "seeds", "seeds must be >= 0")
-    if raw.trial is not None and not _TRIAL_RE.match(raw.trial):
+        raise InputError(file, "seed_base" if raw.seeds == "sample" else "seeds",
+                         "seeds must be >= 0")
+    return seeds
+
+
+def _check_trial_name(file: str, trial: str | None) -> None:
+    """A ``trial`` function must be this package's, and importable before a store is opened."""
+    if trial is None:
+        return
+    if not _TRIAL_RE.match(trial):
         raise InputError(file, "trial", "expected module:function, a trial function of this "
                          "package (mpcshare.MODULE:function)")
-    if raw.trial is not None:  # before a store is opened or a line printed
-        from mpcshare.sweep.executor import resolve_trial_fn
+    from mpcshare.sweep.executor import resolve_trial_fn
 
-        try:
-            resolve_trial_fn(raw.trial)
-        except (ImportError, AttributeError, TypeError) as e:
-            raise InputError(file, "trial", f"cannot import the trial function: {e}") from None
+    try:
+        resolve_trial_fn(trial)
+    except (ImportError, AttributeError, TypeError) as e:
+        raise InputError(file, "trial", f"cannot import the trial function: {e}") from None
 
-    # [set]
-    if isinstance(raw.set, list):
+
+def _fixed(file: str, table: dict[str, Any] | list[str]) -> dict[str, Any]:
+    """``[set]``: a table of dotted keys, or a list of ``KEY=VALUE`` strings."""
+    if isinstance(table, list):
         fixed: dict[str, Any] = {}
-        for i, item in enumerate(raw.set):
+        for i, item in enumerate(table):
             if "=" not in item:
                 raise InputError(file, f"set.{i}", "expected KEY=VALUE")
             k, text = item.split("=", 1)
@@ -594,14 +797,16 @@ def spec_from_dict(
                 raise InputError(file, f"set.{k}", "set twice")
             fixed[k] = parse_value(text.strip())
     else:
-        fixed = _flatten(raw.set, file, "set", lambda v: not isinstance(v, dict))
-
-    # [grid]
-    grid_raw = _flatten(raw.grid, file, "grid", lambda v: isinstance(v, list))
+        fixed = _flatten(table, file, "set", lambda v: not isinstance(v, dict))
     for k, v in fixed.items():
         _check_plain(file, f"set.{k}", v)
+    return fixed
+
+
+def _grid(file: str, table: dict[str, Any]) -> dict[str, tuple[Any, ...]]:
+    """``[grid]``: dotted key -> a non-empty list of distinct values."""
     grid: dict[str, tuple[Any, ...]] = {}
-    for k, values in grid_raw.items():
+    for k, values in _flatten(table, file, "grid", lambda v: isinstance(v, list)).items():
         _check_plain(file, f"grid.{k}", values)
         if not isinstance(values, list):
             raise InputError(file, f"grid.{k}",
@@ -615,14 +820,15 @@ def spec_from_dict(
                 raise InputError(file, f"grid.{k}", f"value {toml_value(v)} is listed twice")
             seen.append(c)
         grid[k] = tuple(values)
+    return grid
 
-    # [random]
-    random_raw = _flatten(
-        raw.random, file, "random",
-        lambda v: isinstance(v, dict) and bool(_RANGE_KEYS & set(v)),
-    )
+
+def _random(file: str, table: dict[str, Any]) -> dict[str, RandomRange]:
+    """``[random]``: key -> range, in the file's order, every range with the same ``n``."""
+    flat = _flatten(table, file, "random",
+                    lambda v: isinstance(v, dict) and bool(_RANGE_KEYS & set(v)))
     random: dict[str, RandomRange] = {}
-    for k, spec in random_raw.items():
+    for k, spec in flat.items():
         if not isinstance(spec, dict):
             raise InputError(file, f"random.{k}",
                              "expected a range table {low = ..., high = ..., n = ...}")
@@ -635,24 +841,46 @@ def spec_from_dict(
             raise InputError(file, f"random.{k}", "needs finite low < high")
         if r.log and r.low <= 0:
             raise InputError(file, f"random.{k}.low", "a log range needs low > 0")
+        if is_variable(k) and not _VARIABLE_RE.match(k):
+            raise InputError(file, f"random.{k}", "a draw variable (a key without a dot) "
+                             "must be a name: letters, digits and _, not first a digit")
+        if is_variable(k) and k in FUNCTIONS:
+            raise InputError(file, f"random.{k}", f"{k!r} is a function of [derived]: "
+                             "name the variable otherwise")
         random[k] = r
-    ns = {r.n for r in random.values()}
-    if len(ns) > 1:
+    if len({r.n for r in random.values()}) > 1:
         k = sorted(random)[-1]
         raise InputError(file, f"random.{k}.n",
                          "[random] keys are sampled jointly: give every range the same n")
+    return random
 
-    n_samples = next(iter(ns)) if ns else 1
-    n_trials = math.prod(len(v) for v in grid.values()) * n_samples * len(raw.modes) * len(seeds)
-    if n_trials > raw.max_trials:
-        raise InputError(file, "max_trials", _too_many(n_trials, raw.max_trials))
 
-    _check_disjoint(file, {"set": fixed, "grid": grid, "random": random})
-    _check_aliases(file, ref, {"set": fixed, "grid": grid, "random": random})
+def _derived(file: str, table: dict[str, Any], random: dict[str, RandomRange]
+             ) -> dict[str, Expression]:
+    """``[derived]``: dotted key -> expression over the draw variables; each variable used."""
+    variables = [k for k in random if is_variable(k)]
+    derived: dict[str, Expression] = {}
+    for k, text in _flatten(table, file, "derived", lambda v: not isinstance(v, dict)).items():
+        try:
+            derived[k] = compile_expression(text, variables)
+        except ValueError as e:
+            raise InputError(file, f"derived.{k}", str(e)) from None
+    used = {n for e in derived.values() for n in e.names}
+    for k in variables:
+        if k not in used:
+            raise InputError(file, f"random.{k}",
+                             "a key without a dot is a draw variable, and no [derived] key "
+                             "uses it (a scenario key is dotted: section.key)")
+    return derived
 
-    # Scenario keys: the fixed set once, each grid value once, each range's ends once.
-    owners = {**dict.fromkeys(fixed, "set"), **dict.fromkeys(grid, "grid"),
-              **dict.fromkeys(random, "random")}
+
+def _validate_keys(file: str, ref: str, raw: SweepFile, fixed: dict[str, Any],
+                   grid: dict[str, tuple[Any, ...]], random: dict[str, RandomRange],
+                   owners: dict[str, str]) -> list[str]:
+    """Check the scenario keys, and return the fixed set as ``KEY=VALUE`` items.
+
+    The fixed set once, each grid value, each range's ends, the backend and horizon.
+    """
     fixed_items = [f"{k}={toml_value(v)}" for k, v in fixed.items()]
     _validate_overrides(file, ref, [], fixed, owners)
     for k, values in sorted(grid.items()):
@@ -676,27 +904,27 @@ def spec_from_dict(
             load_scenario(ref, [*fixed_items, f"sequencer.horizon={raw.horizon}"])
         except InputError as e:
             raise InputError(file, "horizon", e.message) from None
+    return fixed_items
 
-    sweep = Sweep(
-        source=file,
-        scenario=raw.scenario,
-        scenario_ref=ref,
-        scenario_sha256=_hash_file(scenario_path),
-        modes=tuple(raw.modes),
-        seeds=seeds,
-        fixed=fixed,
-        grid=grid,
-        random=random,
-        sample_seed=raw.sample_seed,
-        backend=raw.backend,
-        horizon=raw.horizon,
-        trial=raw.trial or DEFAULT_TRIAL,
-        description=raw.description,
-    )
-    # Combinations: values valid alone may clash together; check every pair of factors.
-    for cell in _pairs(grid, sweep.samples if random else ()):
-        _validate_overrides(file, ref, fixed_items, cell, owners)
-    return sweep
+
+def _computed_samples(file: str, sweep: Sweep) -> tuple[dict[str, Any], ...]:
+    """The sweep's samples, a derived key that cannot be computed blamed on the spec."""
+    try:
+        return sweep.samples
+    except ValueError as e:
+        key, _, message = str(e).partition(": ")
+        i = next(i for i, d in enumerate(sweep.draws)
+                 if _fails(d, sweep.derived))
+        drawn = ", ".join(f"{k} = {sweep.draws[i][k]!r}" for k in sweep.variables)
+        raise InputError(file, f"derived.{key}", f"{message} (sample {i}: {drawn})") from None
+
+
+def _fails(drawn: dict[str, float], derived: dict[str, Expression]) -> bool:
+    try:
+        sample_overrides(drawn, derived)
+    except ValueError:
+        return True
+    return False
 
 
 def _check_plain(file: str, key: str, value: Any) -> None:
@@ -718,12 +946,15 @@ def _too_many(n: int, limit: int) -> str:
 
 
 def _pairs(
-    grid: dict[str, tuple[Any, ...]], samples: tuple[dict[str, float], ...]
+    grid: dict[str, tuple[Any, ...]], samples: tuple[dict[str, Any], ...],
+    every_sample: bool = False,
 ) -> Iterator[dict[str, Any]]:
     """Every pair of values of two factors (grid keys, and the random samples as one).
 
     A cell is the product of all factors; two values that clash do so in every cell that
     holds both, so the pairs find each two-way clash in far fewer validations than cells.
+    ``every_sample``: each sample is checked even if it sets one key (a derived value was
+    never checked alone).
     """
     factors: list[list[dict[str, Any]]] = [[{k: v} for v in vals]
                                            for k, vals in sorted(grid.items())]
@@ -734,7 +965,7 @@ def _pairs(
             for vb in factors[b]:
                 yield {**va, **vb}
     if len(factors) == 1 and samples:  # samples are joint: each is a combination itself
-        yield from (dict(s) for s in samples if len(s) > 1)
+        yield from (dict(s) for s in samples if len(s) > 1 or every_sample)
 
 
 def _check_aliases(file: str, ref: str, sections: dict[str, dict[str, Any]]) -> None:

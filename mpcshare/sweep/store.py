@@ -450,12 +450,13 @@ class Store:
     def add_spec(self, sweep: Sweep, trials: Sequence[Trial]) -> None:
         """Register a spec, its trial keys and one column per overridden key."""
         fixed = {n for n, _ in (*TRIAL_COLUMNS, *SUMMARY_COLUMNS)}
-        for key in sweep.param_keys:
+        for key in (*sweep.param_keys, *sweep.variables):
             if key in fixed:
-                raise InputError(sweep.source, key, "a parameter column would shadow a "
+                where = f"random.{key}" if key in sweep.variables else key
+                raise InputError(sweep.source, where, "a parameter column would shadow a "
                                  "trial column of the same name")
         with self.transaction() as c:
-            self._ensure_columns(sweep.param_keys)
+            self._ensure_columns([*sweep.param_keys, *sweep.variables])
             c.execute(
                 "INSERT OR IGNORE INTO specs (spec_hash, source, spec_json, n_trials, created) "
                 "VALUES (?, ?, ?, ?, ?)",
@@ -510,6 +511,7 @@ class Store:
             "worker": worker,
         }
         row.update(trial.params)
+        row.update(trial.draws)  # the draw variables, a column each
         if summary is not None:
             row.update(flatten_summary(summary))
         names = list(row)
