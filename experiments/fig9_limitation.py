@@ -16,9 +16,9 @@ from __future__ import annotations
 
 import os
 import sys
+import tempfile
 from collections import Counter
 from collections.abc import Sequence
-from concurrent.futures import Future, ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -27,8 +27,10 @@ import numpy as np
 from mpcshare import plotting
 from mpcshare.analysis import outcome_rate, wilson_interval
 from mpcshare.markdown import dict_table
-from mpcshare.runner import describe, run_trial, simulate
-from mpcshare.runspec import RunSpec
+from mpcshare.runner import describe, simulate
+from mpcshare.scenario import read_toml
+from mpcshare.sweep import Sweep, Trial, spec_from_dict
+from mpcshare.sweep.study import run_sweeps
 
 SCENARIO = "paper-limitation"
 
@@ -74,51 +76,40 @@ ABLATION: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("control: ours, no ditch", FIX + NO_DITCH),
 )
 
-#: Monte Carlo ranges (uniform): the ditch's near edge [m] left of the path, and the
-#: person's steering: the reaction's turn deflection, how far along the path they watch
-#: [m], and how far ahead they aim when following their line (pure pursuit) [m].
-MC_RANGES: dict[str, tuple[float, float]] = {
-    "edge": (0.35, 0.80),
-    "avoid_turn": (0.3, 1.0),
-    "avoid_distance": (0.5, 1.5),
-    "lookahead": (0.8, 1.5),
-}
-MC_TRIALS = {"full": 200, "quick": 4}
-MC_SEED = 9  # seeds the draws; trial i runs with seed i (laser noise)
+#: Fig. 9's Monte Carlo: the ditch's near edge [m] left of the path and the person's
+#: steering (the reaction's turn deflection, how far along the path they watch [m], how far
+#: ahead they aim when following their line [m]), uniform, 200 draws, draw i on seed i.
+MC_SPEC = Path(__file__).resolve().parent / "sweeps" / "fig9_montecarlo.toml"
+MC_QUICK_DRAWS = 4
 MU_SWEEP = (2.0, 3.0, 5.0, 7.0, 8.0, 9.0)
 
 
-def mc_draws(n: int, seed: int = MC_SEED) -> list[dict[str, float]]:
-    """Draw ``n`` points of :data:`MC_RANGES`, uniform, from one seeded Generator."""
-    rng = np.random.default_rng(seed)
-    return [{k: float(rng.uniform(lo, hi)) for k, (lo, hi) in MC_RANGES.items()}
-            for _ in range(n)]
+def mc_sweeps(quick: bool = False) -> dict[str, Sweep]:
+    """The Monte Carlo spec under each scheme: ``{"paper": ..., "ours": ...}``.
+
+    The spec's draws and derived overrides are the same for both; each scheme adds its own
+    settings as the spec's ``[set]``. Quick: the first :data:`MC_QUICK_DRAWS` draws.
+    """
+    doc = read_toml(MC_SPEC)
+    if quick:
+        for r in doc["random"].values():
+            r["n"] = MC_QUICK_DRAWS
+    return {name: spec_from_dict({**doc, "set": list(ov)}, str(MC_SPEC), MC_SPEC.parent)
+            for name, ov in (("paper", PAPER), ("ours", FIX))}
 
 
-def mc_overrides(d: dict[str, float]) -> tuple[str, ...]:
-    """The --set overrides of one Monte Carlo draw."""
-    return ditch(d["edge"]) + (f"human.avoid_turn={d['avoid_turn']:.4f}",
-                               f"human.avoid_distance={d['avoid_distance']:.4f}",
-                               f"human.lookahead={d['lookahead']:.4f}")
+def mc_ranges(sweep: Sweep) -> dict[str, tuple[float, float]]:
+    """The Monte Carlo's draw variables and their ranges, in the spec's order."""
+    return {k: (sweep.random[k].low, sweep.random[k].high) for k in sweep.variables}
 
 
-class _Jobs:
-    """Trials (:func:`mpcshare.runner.run_trial`) run in a process pool, or here if serial."""
-
-    def __init__(self, workers: int) -> None:
-        self.pool = ProcessPoolExecutor(workers) if workers > 1 else None
-        self.jobs: dict[Any, Future | dict[str, Any]] = {}
-
-    def add(self, key: Any, scenario: str, mode: str, seed: int,
-            overrides: Sequence[str]) -> None:
-        spec = RunSpec(scenario, mode, seed, tuple(overrides))
-        self.jobs[key] = self.pool.submit(run_trial, spec) if self.pool else run_trial(spec)
-
-    def results(self) -> dict[Any, dict[str, Any]]:
-        out = {k: (v.result() if isinstance(v, Future) else v) for k, v in self.jobs.items()}
-        if self.pool is not None:
-            self.pool.shutdown()
-        return out
+def runs(scenario: str, overrides: Sequence[str], seeds: Sequence[int] = (0,),
+         modes: Sequence[str] = ("collaborative",), grid: dict[str, Any] | None = None
+         ) -> Sweep:
+    """A spec of plain runs: ``overrides`` on ``scenario``, every mode and seed (and grid)."""
+    return spec_from_dict({"scenario": scenario, "modes": list(modes), "seeds": list(seeds),
+                           "set": list(overrides), "grid": grid or {}},
+                          f"fig9:{scenario}")
 
 
 def _count(summaries: Sequence[dict[str, Any]]) -> str:
@@ -126,11 +117,11 @@ def _count(summaries: Sequence[dict[str, Any]]) -> str:
     return ", ".join(f"{v} {k}" for k, v in sorted(c.items(), key=lambda kv: -kv[1]))
 
 
-def mc_table(draws: list[dict[str, float]], mc: dict[tuple[int, str], dict[str, Any]]
-             ) -> list[dict[str, Any]]:
+def mc_table(ranges: dict[str, tuple[float, float]], draws: list[dict[str, float]],
+             mc: dict[tuple[int, str], dict[str, Any]]) -> list[dict[str, Any]]:
     """Success (goal) rates of both schemes, all draws and by halves of each range."""
     groups: list[tuple[str, list[int]]] = [("all draws", list(range(len(draws))))]
-    for key, (lo, hi) in MC_RANGES.items():
+    for key, (lo, hi) in ranges.items():
         mid = 0.5 * (lo + hi)
         unit = "" if key == "avoid_turn" else " m"
         groups.append((f"{key} < {mid:.3g}{unit}",
@@ -164,30 +155,30 @@ def _goals(ss: Any) -> int:
     return sum(s["termination"] == "goal" for s in ss)
 
 
-def _schedule(jobs: _Jobs, draws: list[dict[str, float]], seeds: range, quick: bool) -> None:
-    """Put every trial of the section on the pool.
+def _specs(seeds: range, quick: bool) -> dict[str, Sweep]:
+    """Every sweep of the section but the Monte Carlo.
 
-    The Monte Carlo, the ablation, the agents alone, and (in the full setting) the paper's
-    scenarios and the mu_human sweep.
+    The ablation, the agents alone, and (in the full setting) the paper's scenarios and the
+    mu_human sweep.
     """
-    for i, d in enumerate(draws):
-        jobs.add(("mc", i, "paper"), SCENARIO, "collaborative", i, PAPER + mc_overrides(d))
-        jobs.add(("mc", i, "ours"), SCENARIO, "collaborative", i, FIX + mc_overrides(d))
-    for name, ov in ABLATION:
-        for s in seeds:
-            jobs.add(("abl", name, s), SCENARIO, "collaborative", s, ov)
-    for mode in ("human", "anm"):
-        jobs.add(("alone", mode), SCENARIO, mode, 0, PAPER)
+    specs = {f"abl:{name}": runs(SCENARIO, ov, seeds) for name, ov in ABLATION}
+    specs["alone"] = runs(SCENARIO, PAPER, modes=("human", "anm"))
     if not quick:
-        for mode in ("human", "anm", "collaborative"):
-            jobs.add(("obstacles", mode), "paper-obstacles", mode, 0, FIX)
-        for s in range(10):
-            jobs.add(("doorway", s), "paper-doorway", "collaborative", s, FIX)
-        for mu in MU_SWEEP:
-            ov = ("anm.vfh.method=vfh+", f"anm.vfh.mu_human={mu:g}", "anm.human_direction=stick")
-            for s in range(3):
-                jobs.add(("mu", mu, "lim", s), SCENARIO, "collaborative", s, ov)
-                jobs.add(("mu", mu, "obs", s), "paper-obstacles", "collaborative", s, ov)
+        specs["obstacles"] = runs("paper-obstacles", FIX,
+                                  modes=("human", "anm", "collaborative"))
+        specs["doorway"] = runs("paper-doorway", FIX, range(10))
+        stick = ("anm.vfh.method=vfh+", "anm.human_direction=stick")
+        for scenario in ("paper-limitation", "paper-obstacles"):
+            specs[f"mu:{scenario}"] = runs(scenario, stick, range(3),
+                                           grid={"anm.vfh.mu_human": list(MU_SWEEP)})
+    return specs
+
+
+def _run_all(sweeps: dict[str, Sweep], workers: int) -> dict[str, list[tuple[Trial, dict]]]:
+    """Run every sweep on one pool into a temporary store: fresh runs, every time."""
+    with tempfile.TemporaryDirectory() as tmp:
+        done = run_sweeps(list(sweeps.values()), Path(tmp) / "fig9.sqlite", workers)
+    return dict(zip(sweeps, done, strict=True))
 
 
 def _draw(out: Path, draws: list[dict[str, float]], mc: dict[tuple[int, str], dict[str, Any]],
@@ -216,25 +207,43 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     """Run everything, draw figures/fig9_limitation.png, return the README section."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    n_mc = MC_TRIALS["quick" if quick else "full"]
     seeds = range(1) if quick else range(10)
     workers = 1 if quick else max(1, min(2, os.cpu_count() or 1))
-    jobs = _Jobs(workers)
-    draws = mc_draws(n_mc)
-    _schedule(jobs, draws, seeds, quick)
-    # The figure's two runs, with their records, here while the pool works.
-    paper_res, paper_s = simulate(SCENARIO, "collaborative", 0, list(PAPER))
-    ours_res, ours_s = simulate(SCENARIO, "collaborative", 0, list(FIX))
+    mc_specs = mc_sweeps(quick)
+    done = _run_all({**{f"mc:{k}": v for k, v in mc_specs.items()}, **_specs(seeds, quick)},
+                    workers)
+    draws = [t.draws for t in mc_specs["paper"].trials()]
+    mc = {(t.sample, name): row for name in ("paper", "ours") for t, row in done[f"mc:{name}"]}
+    r = _results(done)
+    # The figure's two runs, with their records.
+    paper = simulate(SCENARIO, "collaborative", 0, list(PAPER))
+    ours = simulate(SCENARIO, "collaborative", 0, list(FIX))
     clr_res, _ = simulate(SCENARIO, "collaborative", 0, list(FIX + CLEARANCE))
-    r = jobs.results()
-    mc = {(k[1], k[2]): v for k, v in r.items() if k[0] == "mc"}
-    _draw(out, draws, mc, (paper_res, paper_s), (ours_res, ours_s))
-    return _section(r, mc, draws, seeds, quick, (paper_res, paper_s), (ours_res, ours_s),
+    _draw(out, draws, mc, paper, ours)
+    return _section(r, mc, mc_ranges(mc_specs["paper"]), draws, seeds, quick, paper, ours,
                     clr_res)
 
 
+def _results(done: dict[str, list[tuple[Trial, dict]]]) -> dict[Any, dict[str, Any]]:
+    """The rows of the plain runs by what the section asks for them."""
+    r: dict[Any, dict[str, Any]] = {}
+    for name, pairs in done.items():
+        for t, row in pairs:
+            if name.startswith("abl:"):
+                r[("abl", name[4:], t.seed)] = row
+            elif name in ("alone", "obstacles"):
+                r[(name, t.mode)] = row
+            elif name == "doorway":
+                r[("doorway", t.seed)] = row
+            elif name.startswith("mu:"):
+                where = "lim" if name == "mu:paper-limitation" else "obs"
+                r[("mu", t.params["anm.vfh.mu_human"], where, t.seed)] = row
+    return r
+
+
 def _section(r: dict[Any, dict[str, Any]], mc: dict[tuple[int, str], dict[str, Any]],
-             draws: list[dict[str, float]], seeds: range, quick: bool,
+             ranges: dict[str, tuple[float, float]], draws: list[dict[str, float]],
+             seeds: range, quick: bool,
              paper: tuple[Any, dict[str, Any]], ours: tuple[Any, dict[str, Any]],
              clr_res: Any) -> dict[str, Any]:
     """The README section: claims, text and the Monte Carlo table, from the runs."""
@@ -348,10 +357,10 @@ def _section(r: dict[Any, dict[str, Any]], mc: dict[tuple[int, str], dict[str, A
         ]
     text += [
         f"**Monte Carlo** ({n_mc} draws, each run under both schemes with the same seed): "
-        "ditch near edge U" + str(MC_RANGES["edge"]) + " m; the person's reaction "
-        "deflection avoid_turn U" + str(MC_RANGES["avoid_turn"]) + ", the path they watch "
-        "avoid_distance U" + str(MC_RANGES["avoid_distance"]) + " m, their pursuit "
-        "lookahead U" + str(MC_RANGES["lookahead"]) + " m; 95% Wilson intervals. "
+        "ditch near edge U" + str(ranges["edge"]) + " m; the person's reaction "
+        "deflection avoid_turn U" + str(ranges["avoid_turn"]) + ", the path they watch "
+        "avoid_distance U" + str(ranges["avoid_distance"]) + " m, their pursuit "
+        "lookahead U" + str(ranges["lookahead"]) + " m; 95% Wilson intervals. "
         f"Ours' remaining failures: {len(falls)} falls, when the person's turn is too weak "
         "for mu_human = 5 to outweigh VFH+'s other terms"
         + (f" (all with avoid_turn <= {max(falls):.2f})" if falls else "")
@@ -366,7 +375,7 @@ def _section(r: dict[Any, dict[str, Any]], mc: dict[tuple[int, str], dict[str, A
     return {"title": "Fig. 9 — beyond the paper: the limitation of sec. 2.4 "
                      "(paper-limitation), the paper's scheme and ours",
             "figures": ["fig9_limitation.png"], "text": "\n".join(text), "claims": claims,
-            "table": mc_table(draws, mc)}
+            "table": mc_table(ranges, draws, mc)}
 
 
 if __name__ == "__main__":

@@ -15,10 +15,11 @@ temporary one in the quick setting), its workers (serial when quick) and its clo
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import multiprocessing
 import tempfile
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -26,12 +27,12 @@ from typing import Any
 from mpcshare.analysis import wilson_interval
 from mpcshare.markdown import fmt_value, md_table
 from mpcshare.sweep.executor import default_window, run_sweep, trial_fn_name
-from mpcshare.sweep.spec import Sweep
+from mpcshare.sweep.spec import Sweep, Trial
 from mpcshare.sweep.store import Store
 
 __all__ = [
-    "Study", "fmt_value", "md_table", "run_study_sweep", "store_timing", "timing_text",
-    "wilson_interval",
+    "Study", "by_trial", "fmt_value", "md_table", "run_study_sweep", "run_sweeps",
+    "store_timing", "timing_text", "wilson_interval",
 ]
 
 
@@ -121,6 +122,49 @@ def run_study_sweep(sweep: Sweep, store_path: Path, fn: Any, workers: int) -> tu
         spec_hash = sweep.with_trial(trial_fn_name(fn)).spec_hash
         rows = [r for r in store.rows(spec_hash) if r["status"] == "ok"]
     return rows, rep
+
+
+def run_sweeps(sweeps: Sequence[Sweep], store_path: Path, workers: int,
+               fn: Any = None) -> list[list[tuple[Trial, dict[str, Any]]]]:
+    """Run several sweeps on one pool into one store; return each one's (trial, row) pairs.
+
+    ``fn`` is the trial function (default: each spec's own, the closed loop's
+    ``mpcshare.runner:run_trial``). Every trial must succeed: a results section built from
+    some of its runs would say something else, so a failed trial raises.
+
+    Raises
+    ------
+    RuntimeError
+        Naming the first failed trial and its error.
+    """
+    store_path.parent.mkdir(parents=True, exist_ok=True)
+    out = []
+    with Store(store_path) as store, contextlib.ExitStack() as stack:
+        pool = None
+        if workers > 1:
+            ctx = multiprocessing.get_context("fork")
+            pool = stack.enter_context(cf.ProcessPoolExecutor(workers, mp_context=ctx))
+        for sweep in sweeps:
+            rep = run_sweep(sweep, store, pool, trial_fn=fn,
+                            max_in_flight=default_window(workers) if pool else None)
+            if rep.failures or rep.broken or rep.not_run:
+                what = rep.failures[0][1] if rep.failures else rep.broken or "not run"
+                raise RuntimeError(f"{sweep.source}: {rep.line()}: {what}")
+            named = sweep if fn is None else sweep.with_trial(trial_fn_name(fn))
+            out.append(by_trial(named, store.rows(named.spec_hash)))
+    return out
+
+
+def by_trial(sweep: Sweep, rows: Iterable[dict[str, Any]]) -> list[tuple[Trial, dict[str, Any]]]:
+    """Each trial of ``sweep`` (in its order) with its ``ok`` row of the store.
+
+    Raises
+    ------
+    KeyError
+        If a trial has no ``ok`` row.
+    """
+    ok = {r["trial_key"]: r for r in rows if r["status"] == "ok"}
+    return [(t, ok[t.key]) for t in sweep.trials()]
 
 
 def store_timing(rows: Iterable[dict[str, Any]]) -> tuple[float, int]:

@@ -142,10 +142,15 @@ def test_wilson_interval_analytic_values():
 
 
 def test_monte_carlo_draws_are_seeded_and_inside_their_ranges():
-    a, b = FIG9.mc_draws(50), FIG9.mc_draws(50)
-    assert a == b
+    # The draws are the spec's (experiments/sweeps/fig9_montecarlo.toml), the same under both
+    # schemes; tests/sweep/test_spec_derived.py checks them against the legacy draws.
+    sweeps = FIG9.mc_sweeps()
+    a, b = sweeps["paper"].draws, sweeps["ours"].draws
+    assert a == b and len(a) == 200
+    ranges = FIG9.mc_ranges(sweeps["ours"])
+    assert list(ranges) == ["edge", "avoid_turn", "avoid_distance", "lookahead"]
     for d in a:
-        for k, (lo, hi) in FIG9.MC_RANGES.items():
+        for k, (lo, hi) in ranges.items():
             assert lo <= d[k] <= hi
 
 
