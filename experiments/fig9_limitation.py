@@ -30,7 +30,8 @@ from mpcshare.markdown import dict_table
 from mpcshare.runner import describe, simulate
 from mpcshare.scenario import read_toml
 from mpcshare.sweep import Sweep, Trial, spec_from_dict
-from mpcshare.sweep.study import run_sweeps
+from mpcshare.sweep.scenes import run_sweeps
+from mpcshare.sweep.study import by_trial
 
 SCENARIO = "paper-limitation"
 
@@ -159,7 +160,7 @@ def _specs(seeds: range, quick: bool) -> dict[str, Sweep]:
     """Every sweep of the section but the Monte Carlo.
 
     The ablation, the agents alone, and (in the full setting) the paper's scenarios and the
-    mu_human sweep.
+    mu_human sweep (a :data:`MU_SWEEP` grid).
     """
     specs = {f"abl:{name}": runs(SCENARIO, ov, seeds) for name, ov in ABLATION}
     specs["alone"] = runs(SCENARIO, PAPER, modes=("human", "anm"))
@@ -175,10 +176,18 @@ def _specs(seeds: range, quick: bool) -> dict[str, Sweep]:
 
 
 def _run_all(sweeps: dict[str, Sweep], workers: int) -> dict[str, list[tuple[Trial, dict]]]:
-    """Run every sweep on one pool into a temporary store: fresh runs, every time."""
+    """Run every sweep on one pool into a temporary store: fresh runs, every time.
+
+    Every trial must succeed: a section built from part of its runs would say something else.
+    """
     with tempfile.TemporaryDirectory() as tmp:
-        done = run_sweeps(list(sweeps.values()), Path(tmp) / "fig9.sqlite", workers)
-    return dict(zip(sweeps, done, strict=True))
+        rows, rep = run_sweeps(list(sweeps.values()), Path(tmp) / "fig9.sqlite", workers)
+    if rep.failures:
+        raise RuntimeError(f"fig9: {rep.line()}: {rep.failures[0][1]}")
+    try:
+        return {name: by_trial(sweep, rows) for name, sweep in sweeps.items()}
+    except KeyError as e:
+        raise RuntimeError(f"fig9: {rep.line()}: trial {e} has no result") from None
 
 
 def _draw(out: Path, draws: list[dict[str, float]], mc: dict[tuple[int, str], dict[str, Any]],

@@ -15,11 +15,10 @@ temporary one in the quick setting), its workers (serial when quick) and its clo
 from __future__ import annotations
 
 import concurrent.futures as cf
-import contextlib
 import multiprocessing
 import tempfile
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -31,8 +30,8 @@ from mpcshare.sweep.spec import Sweep, Trial
 from mpcshare.sweep.store import Store
 
 __all__ = [
-    "Study", "by_trial", "fmt_value", "md_table", "run_study_sweep", "run_sweeps",
-    "store_timing", "timing_text", "wilson_interval",
+    "Study", "by_trial", "fmt_value", "md_table", "run_study_sweep", "store_timing",
+    "timing_text", "wilson_interval",
 ]
 
 
@@ -124,39 +123,11 @@ def run_study_sweep(sweep: Sweep, store_path: Path, fn: Any, workers: int) -> tu
     return rows, rep
 
 
-def run_sweeps(sweeps: Sequence[Sweep], store_path: Path, workers: int,
-               fn: Any = None) -> list[list[tuple[Trial, dict[str, Any]]]]:
-    """Run several sweeps on one pool into one store; return each one's (trial, row) pairs.
-
-    ``fn`` is the trial function (default: each spec's own, the closed loop's
-    ``mpcshare.runner:run_trial``). Every trial must succeed: a results section built from
-    some of its runs would say something else, so a failed trial raises.
-
-    Raises
-    ------
-    RuntimeError
-        Naming the first failed trial and its error.
-    """
-    store_path.parent.mkdir(parents=True, exist_ok=True)
-    out = []
-    with Store(store_path) as store, contextlib.ExitStack() as stack:
-        pool = None
-        if workers > 1:
-            ctx = multiprocessing.get_context("fork")
-            pool = stack.enter_context(cf.ProcessPoolExecutor(workers, mp_context=ctx))
-        for sweep in sweeps:
-            rep = run_sweep(sweep, store, pool, trial_fn=fn,
-                            max_in_flight=default_window(workers) if pool else None)
-            if rep.failures or rep.broken or rep.not_run:
-                what = rep.failures[0][1] if rep.failures else rep.broken or "not run"
-                raise RuntimeError(f"{sweep.source}: {rep.line()}: {what}")
-            named = sweep if fn is None else sweep.with_trial(trial_fn_name(fn))
-            out.append(by_trial(named, store.rows(named.spec_hash)))
-    return out
-
-
 def by_trial(sweep: Sweep, rows: Iterable[dict[str, Any]]) -> list[tuple[Trial, dict[str, Any]]]:
     """Each trial of ``sweep`` (in its order) with its ``ok`` row of the store.
+
+    ``rows`` may hold other sweeps' rows too (those of :func:`mpcshare.sweep.scenes.run_sweeps`):
+    a row is found by its trial key.
 
     Raises
     ------
