@@ -8,8 +8,9 @@ P0, human alone beside collaboration, with more seeds
 its 95 % Wilson interval, collisions and falls, mean alpha, the correction fraction and the
 disagreement |U - U_h| between the applied increment and the human's, mean over the steps.
 
-The trial function is :func:`arbitration_trial`: the real closed loop plus the disagreement,
-which needs the trace. It runs on a local process pool (fork start), into
+The trial function is :func:`mpcshare.sweep.trials.arbitration_trial`: the real closed loop
+plus the disagreement, which needs the trace; a cell's numbers are
+:func:`mpcshare.sweep.cells.arbitration_cell`'s. It runs on a local process pool (fork start), into
 ``runs/arbitration.sqlite`` (resumable)::
 
     python experiments/study_arbitration.py figures
@@ -18,26 +19,15 @@ which needs the trace. It runs on a local process pool (fork start), into
 from __future__ import annotations
 
 import sys
-from collections import defaultdict
-from collections.abc import Iterable
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from mpcshare import plotting
-from mpcshare.analysis import disagreement, outcome_rate
 from mpcshare.atomic import atomic_write_text
-from mpcshare.runner import simulate
-from mpcshare.runspec import RunSpec
 from mpcshare.sweep import Sweep, load_spec
-from mpcshare.sweep.study import (
-    Study,
-    md_table,
-    store_timing,
-    timing_text,
-)
+from mpcshare.sweep.cells import arbitration_cell
+from mpcshare.sweep.study import Study, group_rows, md_table, narrow, store_timing, timing_text
+from mpcshare.sweep.trials import arbitration_trial
 
 NAME = "arbitration"
 HERE = Path(__file__).resolve().parent
@@ -49,45 +39,17 @@ WORKERS = 2
 SCENARIO_LOOKAHEAD = 1.0
 
 
-def arbitration_trial(spec: RunSpec) -> dict[str, Any]:
-    """One trial: ``summary.json`` plus the disagreement between U and U_h.
-
-    :func:`mpcshare.analysis.disagreement`: ``disagreement_mm``, ``disagreement_mrad``,
-    ``disagreement_corr_mm`` and ``step_mm``.
-    """
-    res, summary = simulate(spec)
-    return {**summary, **disagreement(res)}
+#: The cells: C x P0 x look-ahead of the grid, look-ahead x mode of the second sweep.
+GRID_CELLS = (("C", "mediator.C"), ("P0", "mediator.P0"), ("lookahead", "human.lookahead"))
+MODE_ORDER = {"human": 0, "collaborative": 1}
 
 
-def cell_stats(rows: Iterable[dict[str, Any]]) -> dict[str, Any]:
-    """Outcomes, alpha and disagreement of one cell's trial rows."""
-    rows = list(rows)
-    goal = outcome_rate(rows)
-    n, k, lo, hi = goal.n, goal.k, goal.lo, goal.hi
-    hits: dict[str, int] = defaultdict(int)
-    for r in rows:
-        if r["termination"] == "collision":
-            hits[str(r.get("hit"))] += 1
-    other = sum(r["termination"] not in ("goal", "collision", "fall") for r in rows)
-
-    def mean(key: str) -> float:
-        v = [r[key] for r in rows if r.get(key) is not None]
-        return float(np.mean(v)) if v else float("nan")
-
-    return {
-        "n": n, "goal": k, "rate": k / n if n else float("nan"), "lo": lo, "hi": hi,
-        "collisions": sum(int(r["collided"]) for r in rows),
-        "hits": ", ".join(f"{v} {h}" for h, v in sorted(hits.items())) or "-",
-        "falls": sum(int(r["fell"]) for r in rows), "other": other,
-        "mean_alpha": mean("mean_alpha"), "correction": mean("correction_fraction"),
-        "dis_mm": mean("disagreement_mm"), "dis_mrad": mean("disagreement_mrad"),
-        "dis_corr_mm": mean("disagreement_corr_mm"), "step_mm": mean("step_mm"),
-        "end_x": mean("final_pose_x"), "end_y": mean("final_pose_y"),
-    }
+def grid_cell(r: dict[str, Any]) -> tuple:
+    return tuple(float(r[key]) for _, key in GRID_CELLS)
 
 
-def _quick(sweep: Sweep, grid: dict[str, tuple], seeds: int) -> Sweep:
-    return replace(sweep, grid={**sweep.grid, **grid}, seeds=tuple(range(seeds)))
+def lookahead_cell(r: dict[str, Any]) -> tuple:
+    return float(r["human.lookahead"]), r["mode"]
 
 
 def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]:
@@ -110,25 +72,16 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     out = study.folder
     grid_sweep, look_sweep = load_spec(SPEC), load_spec(SPEC_LOOKAHEAD)
     if quick:
-        grid_sweep = _quick(grid_sweep, {"mediator.C": (0.5,), "mediator.P0": (0.4, 0.6),
-                                         "human.lookahead": (1.0,)}, 1)
-        look_sweep = _quick(look_sweep, {"human.lookahead": (0.5, 1.0)}, 1)
+        grid_sweep = narrow(grid_sweep, {"mediator.C": (0.5,), "mediator.P0": (0.4, 0.6),
+                                         "human.lookahead": (1.0,)}, seeds=(0,))
+        look_sweep = narrow(look_sweep, {"human.lookahead": (0.5, 1.0)}, seeds=(0,))
     with study:
         rows, rep = study.run(grid_sweep, arbitration_trial)
         look_rows, look_rep = study.run(look_sweep, arbitration_trial)
 
-    groups: dict[tuple, list] = defaultdict(list)
-    for r in rows:
-        groups[(float(r["mediator.C"]), float(r["mediator.P0"]),
-                float(r["human.lookahead"]))].append(r)
-    cells = [{"C": c, "P0": p0, "lookahead": la, **cell_stats(g)}
-             for (c, p0, la), g in sorted(groups.items())]
-    lgroups: dict[tuple, list] = defaultdict(list)
-    for r in look_rows:
-        lgroups[(float(r["human.lookahead"]), r["mode"])].append(r)
-    order = {"human": 0, "collaborative": 1}
-    look = [{"lookahead": la, "mode": m, **cell_stats(g)}
-            for (la, m), g in sorted(lgroups.items(), key=lambda kv: (kv[0][0], order[kv[0][1]]))]
+    cells = group_rows(rows, grid_cell, [n for n, _ in GRID_CELLS], arbitration_cell)
+    look = group_rows(look_rows, lookahead_cell, ("lookahead", "mode"), arbitration_cell,
+                      order=lambda k: (k[0], MODE_ORDER[k[1]]))
 
     fig = plotting.plot_heatmaps(
         cells, x_key="C", y_key="P0", col_key="lookahead",

@@ -8,8 +8,9 @@ cell's trials (the least and the 5th percentile of the per-trial minima) and the
 the door (the platform's centre crossing the door's line), median over the trials that reach
 the goal.
 
-The trial function is :func:`door_trial`: the real closed loop (``mpcshare.runner``) plus the
-time to pass, which needs the trace. It runs on a local process pool (fork start, so this
+The trial function is :func:`mpcshare.sweep.trials.door_trial`: the real closed loop
+(``mpcshare.runner``) plus the time to pass, which needs the trace; a cell's numbers are
+:func:`mpcshare.sweep.cells.door_cell`'s. It runs on a local process pool (fork start, so this
 script's functions reach the workers whether it runs as a script or is imported), into
 ``runs/doorway.sqlite`` (resumable: run it again and only the missing trials run)::
 
@@ -18,49 +19,37 @@ script's functions reach the workers whether it runs as a script or is imported)
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 from collections import defaultdict
-from collections.abc import Iterable, Sequence
-from dataclasses import replace
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from mpcshare import plotting
-from mpcshare.analysis import door_pass_time, outcome_rate
 from mpcshare.atomic import atomic_write_text
-from mpcshare.runner import simulate
-from mpcshare.runspec import RunSpec
 from mpcshare.sweep import Sweep, load_spec
+from mpcshare.sweep.cells import door_cell
 from mpcshare.sweep.study import (
     Study,
+    from_json,
+    group_rows,
     md_table,
+    narrow,
     store_timing,
     timing_text,
 )
+from mpcshare.sweep.trials import door_trial
 
 NAME = "doorway"
 HERE = Path(__file__).resolve().parent
 SPEC = HERE / "sweeps" / "doorway.toml"
 RUNS = HERE.parent / "runs"
 WORKERS = 2
-DOOR = "door"
 DOOR_CENTRE = (1.0, 2.0)  # [m]: paper-doorway's gap centre (the layout in the spec)
 MODES = ("human", "anm", "collaborative")
-
-
-def door_trial(spec: RunSpec) -> dict[str, Any]:
-    """One trial: ``summary.json`` plus the time to pass the door.
-
-    ``pass_time_s``: :func:`mpcshare.analysis.door_pass_time` (None if never), and
-    ``crossed_door`` (bool).
-    """
-    res, summary = simulate(spec)
-    t_pass = door_pass_time(res, DOOR)
-    return {**summary, "pass_time_s": t_pass, "crossed_door": t_pass is not None}
 
 
 def start_geometry(start: Sequence[float]) -> tuple[float, float]:
@@ -70,38 +59,20 @@ def start_geometry(start: Sequence[float]) -> tuple[float, float]:
     return round(offset, 3), round(heading, 1)
 
 
-def cell_stats(rows: Iterable[dict[str, Any]]) -> dict[str, Any]:
-    """Success, collisions, clearance and time to pass of one cell's trial rows."""
-    rows = list(rows)
-    goal = outcome_rate(rows)
-    n, k, lo, hi = goal.n, goal.k, goal.lo, goal.hi
-    clear = np.array([r["min_clearance_m"] for r in rows if r["min_clearance_m"] is not None])
-    t_pass = [r["pass_time_s"] for r in rows if r["reached_goal"] and r["pass_time_s"] is not None]
-    other = defaultdict(int)
-    for r in rows:
-        if r["termination"] not in ("goal", "collision"):
-            other[r["termination"]] += 1
-    return {
-        "n": n, "goal": k, "rate": k / n if n else float("nan"), "lo": lo, "hi": hi,
-        "collisions": sum(int(r["collided"]) for r in rows),
-        "other": ", ".join(f"{v} {t}" for t, v in sorted(other.items())) or "-",
-        "clear_min": float(clear.min()) if clear.size else float("nan"),
-        "clear_p5": float(np.percentile(clear, 5)) if clear.size else float("nan"),
-        "t_pass": float(np.median(t_pass)) if t_pass else float("nan"),
-    }
-
-
-def from_json(text: Any) -> Any:
-    """A store's JSON column as Python (lists are stored as JSON text)."""
-    return json.loads(text) if isinstance(text, str) else text
-
-
 def _quick(sweep: Sweep) -> Sweep:
     """A handful of trials: two widths, two start poses, two seeds."""
-    grid = dict(sweep.grid)
-    grid["obstacles.door.width"] = (0.60, 1.00)
-    grid["start"] = (grid["start"][1], grid["start"][8])
-    return replace(sweep, grid=grid, seeds=(0, 1))
+    starts = sweep.grid["start"]
+    return narrow(sweep, {"obstacles.door.width": (0.60, 1.00),
+                          "start": (starts[1], starts[8])}, seeds=(0, 1))
+
+
+def cell(r: dict[str, Any]) -> tuple:
+    """A cell: door width, start offset and heading, mode."""
+    off, head = start_geometry(np.asarray(from_json(r["start"]), dtype=float))
+    return float(r["obstacles.door.width"]), off, head, r["mode"]
+
+
+MODE_ORDER = {m: i for i, m in enumerate(MODES)}
 
 
 def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]:
@@ -128,20 +99,10 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     with study:
         rows, rep = study.run(sweep, door_trial)
 
-    groups: dict[tuple, list] = defaultdict(list)
-    pooled_groups: dict[tuple, list] = defaultdict(list)
-    for r in rows:
-        w = float(r["obstacles.door.width"])
-        off, head = start_geometry(np.asarray(from_json(r["start"]), dtype=float))
-        groups[(w, off, head, r["mode"])].append(r)
-        pooled_groups[(w, r["mode"])].append(r)
-    mode_order = {m: i for i, m in enumerate(MODES)}
-    cells = [{"width": w, "offset": off, "heading": head, "mode": m, **cell_stats(g)}
-             for (w, off, head, m), g in sorted(groups.items(),
-                                                key=lambda kv: (*kv[0][:3], mode_order[kv[0][3]]))]
-    pooled = [{"width": w, "mode": m, **cell_stats(g)}
-              for (w, m), g in sorted(pooled_groups.items(),
-                                      key=lambda kv: (kv[0][0], mode_order[kv[0][1]]))]
+    cells = group_rows(rows, cell, ("width", "offset", "heading", "mode"), door_cell,
+                       order=lambda k: (*k[:3], MODE_ORDER[k[3]]))
+    pooled = group_rows(rows, lambda r: (float(r["obstacles.door.width"]), r["mode"]),
+                        ("width", "mode"), door_cell, order=lambda k: (k[0], MODE_ORDER[k[1]]))
 
     fig = plotting.plot_success_grid(
         cells, row_key="heading", col_key="offset", x_key="width", series_key="mode",

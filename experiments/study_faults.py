@@ -25,127 +25,33 @@ trace), on a local process pool (fork start), into ``runs/faults.sqlite`` (resum
 
 from __future__ import annotations
 
-import json
 import sys
-from collections import defaultdict
-from collections.abc import Iterable
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from mpcshare import plotting
-from mpcshare.analysis import stop_after_fault
 from mpcshare.atomic import atomic_write_text
-from mpcshare.runner import simulate
-from mpcshare.runspec import RunSpec
 from mpcshare.safety import SafetySupervisor
 from mpcshare.safety.faults import FAULT_KINDS
 from mpcshare.scenario import load_scenario
 from mpcshare.sweep import Sweep, load_spec
-from mpcshare.sweep.study import Study, fmt_value, md_table, store_timing, timing_text
+from mpcshare.sweep.cells import fault_group, fault_of, protective
+from mpcshare.sweep.study import (
+    Study,
+    fmt_value,
+    group_rows,
+    md_table,
+    narrow,
+    store_timing,
+    timing_text,
+)
+from mpcshare.sweep.trials import NO_FAULT, fault_trial
 
 NAME = "faults"
 HERE = Path(__file__).resolve().parent
 SPECS = (HERE / "sweeps" / "faults_obstacles.toml", HERE / "sweeps" / "faults_doorway.toml")
 RUNS = HERE.parent / "runs"
 WORKERS = 2
-NO_FAULT = "none"
-
-
-def fault_trial(spec: RunSpec) -> dict[str, Any]:
-    """One trial with one injected fault: ``summary.json`` plus the stop it led to.
-
-    :func:`mpcshare.analysis.stop_after_fault`; a trial without a fault (the baseline) has
-    ``fault_kind`` :data:`NO_FAULT` and None for the rest.
-    """
-    res, summary = simulate(spec)
-    stop = stop_after_fault(res)
-    if stop["fault_kind"] is None:  # the baseline: the same seed without a fault
-        stop["fault_kind"] = NO_FAULT
-    return {**summary, **stop}
-
-
-def protective(r: dict[str, Any]) -> str:
-    """"on" if the trial ran with the protective stop (its summary counts the stops)."""
-    return "off" if r.get("protective_stops") is None else "on"
-
-
-def same_as(r: dict[str, Any], base: dict[str, Any] | None) -> bool:
-    """Whether a trial ends as the no-fault run of its seed: same termination, steps, hit."""
-    return base is not None and all(r.get(k) == base.get(k)
-                                    for k in ("termination", "steps", "hit"))
-
-
-def group_stats(rows: Iterable[dict[str, Any]],
-                baseline: dict[tuple, dict[str, Any]] | None = None) -> dict[str, Any]:
-    """Outcomes and stops of one (scenario, kind) group of trial rows.
-
-    ``baseline`` maps (scenario, protective, seed) to the no-fault row of that seed (and
-    setting of the protective stop): a fault trial's collision that the baseline has too
-    (same step, same obstacle) is counted apart.
-    """
-    rows = list(rows)
-    baseline = baseline or {}
-    if rows and rows[0]["fault_kind"] == NO_FAULT:
-        act = rows
-    else:
-        act = [r for r in rows if r["fault_reached"]]
-
-    def base(r: dict[str, Any]) -> dict[str, Any] | None:
-        return baseline.get((r["scenario_name"], protective(r), int(r["seed"])))
-
-    stops = [r for r in act if r["stop_dist_m"] is not None]
-    dist = np.array([r["stop_dist_m"] for r in stops], dtype=float)
-    tim = np.array([r["stop_time_s"] for r in stops], dtype=float)
-    ratio = np.array([r["stop_dist_m"] / r["stop_bound_m"] for r in stops
-                      if r["stop_bound_m"] and r["stop_bound_m"] > 1e-9], dtype=float)
-    worst = np.array([r["stop_dist_m"] / r["stop_bound_worst_m"] for r in stops
-                      if r.get("stop_bound_worst_m") and r["stop_bound_worst_m"] > 1e-9],
-                     dtype=float)
-    det = [r["detect_s"] for r in act if r["detect_s"] is not None]
-    hits: dict[str, int] = defaultdict(int)
-    for r in act:
-        if r["collided"]:
-            hits[str(r.get("hit"))] += 1
-
-    def count(rs: list, term: str) -> int:
-        return sum(r["termination"] == term for r in rs)
-
-    def q(a: np.ndarray, p: float) -> float:
-        return float(np.percentile(a, p)) if a.size else float("nan")
-
-    return {
-        "n": len(rows), "active": len(act),
-        "collisions": sum(int(r["collided"]) for r in act),
-        "collisions_as_baseline": sum(int(r["collided"]) and same_as(r, base(r))
-                                      for r in act),
-        "as_baseline": sum(same_as(r, base(r)) for r in act),
-        "hits": ", ".join(f"{v} {h}" for h, v in sorted(hits.items())) or "-",
-        "collisions_before": sum(int(r["collided"]) for r in rows if not r["fault_reached"]),
-        "falls": sum(int(r["fell"]) for r in act), "stopped": count(act, "stopped"),
-        "protective_stops": sum(int(r.get("protective_stops") or 0) > 0 for r in act),
-        "goal": count(act, "goal"), "timeout": count(act, "timeout"),
-        "v_max": max((r["v_onset"] for r in act if r["v_onset"] is not None),
-                     default=float("nan")),
-        "dist_med": q(dist, 50), "dist_max": q(dist, 100),
-        "time_med": q(tim, 50), "time_max": q(tim, 100),
-        "ratio_max": q(ratio, 100), "within_bound": int(np.sum(ratio <= 1.0 + 1e-9)),
-        "worst_max": q(worst, 100), "within_worst": int(np.sum(worst <= 1.0 + 1e-9)),
-        "n_worst": int(worst.size),
-        "n_ratio": int(ratio.size),
-        "detect_max": max(det) if det else float("nan"), "detected": len(det),
-    }
-
-
-def _fault(value: Any) -> tuple[str, float]:
-    """(kind, onset [s]) of a row's ``faults`` column; (NO_FAULT, nan) for none."""
-    faults = json.loads(value) if isinstance(value, str) else value
-    if not faults:
-        return NO_FAULT, float("nan")
-    (f,) = faults
-    return str(f["kind"]), float(f["start"])
 
 
 def _quick(sweep: Sweep) -> Sweep:
@@ -154,7 +60,22 @@ def _quick(sweep: Sweep) -> Sweep:
     onset = sorted({f[0]["start"] for f in sweep.grid["faults"] if f})[2]
     faults = tuple(f for f in sweep.grid["faults"]
                    if not f or (f[0]["kind"] in keep and f[0]["start"] == onset))
-    return replace(sweep, grid={**sweep.grid, "faults": faults}, seeds=(0,))
+    return narrow(sweep, {"faults": faults}, seeds=(0,))
+
+
+#: The order of the groups: protective stop off first, then the specs', then the kinds'.
+PROTECTIVE_ORDER = {"off": 0, "on": 1}
+KIND_ORDER = {k: i for i, k in enumerate((NO_FAULT, *FAULT_KINDS))}
+
+
+def kind_cell(r: dict[str, Any]) -> tuple:
+    """A group: protective stop, scenario, fault kind."""
+    return protective(r), r["scenario_name"], fault_of(r["faults"])[0]
+
+
+def onset_cell(r: dict[str, Any]) -> tuple:
+    """A group: protective stop, scenario, fault kind, onset [s]."""
+    return (*kind_cell(r), fault_of(r["faults"])[1])
 
 
 def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]:
@@ -187,25 +108,19 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
             rows += [{**x, "scenario_name": sw.scenario} for x in r]
             reports.append(rep)
             timings.append(store_timing(r))
-    by: dict[tuple, list] = defaultdict(list)
-    by_onset: dict[tuple, list] = defaultdict(list)
-    for r in rows:
-        kind, onset = _fault(r["faults"])
-        by[(protective(r), r["scenario_name"], kind)].append(r)
-        if kind != NO_FAULT:
-            by_onset[(protective(r), r["scenario_name"], kind, onset)].append(r)
-    order = {k: i for i, k in enumerate((NO_FAULT, *FAULT_KINDS))}
     scen = [sw.scenario for sw in sweeps]
-    prot = {"off": 0, "on": 1}
     baseline = {(r["scenario_name"], protective(r), int(r["seed"])): r for r in rows
                 if r["fault_kind"] == NO_FAULT}
-    groups = [{"protective": p, "scenario": sc, "kind": k, **group_stats(g, baseline)}
-              for (p, sc, k), g in sorted(by.items(), key=lambda kv: (
-                  prot[kv[0][0]], scen.index(kv[0][1]), order[kv[0][2]]))]
-    onsets = [{"protective": p, "scenario": sc, "kind": k, "onset": t,
-               **group_stats(g, baseline)}
-              for (p, sc, k, t), g in sorted(by_onset.items(), key=lambda kv: (
-                  prot[kv[0][0]], scen.index(kv[0][1]), order[kv[0][2]], kv[0][3]))]
+
+    def stats(g: list[dict[str, Any]]) -> dict[str, Any]:
+        return fault_group(g, baseline)
+
+    def order(k: tuple) -> tuple:
+        return (PROTECTIVE_ORDER[k[0]], scen.index(k[1]), KIND_ORDER[k[2]], *k[3:])
+
+    groups = group_rows(rows, kind_cell, ("protective", "scenario", "kind"), stats, order)
+    onsets = group_rows([r for r in rows if fault_of(r["faults"])[0] != NO_FAULT], onset_cell,
+                        ("protective", "scenario", "kind", "onset"), stats, order)
     # The stops are the supervisor's (the protective stop acts only when it does not brake):
     # drawn for the paper's scheme.
     points = [{"scenario": r["scenario_name"], "kind": r["fault_kind"], "v": r["v_onset"],

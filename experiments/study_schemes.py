@@ -24,7 +24,6 @@ again by hand: ``mpcshare run runs/scenes/schemes/field-straight-3.toml``), the 
 
 from __future__ import annotations
 
-import dataclasses
 import sys
 import tempfile
 import time
@@ -35,9 +34,9 @@ from typing import Any
 import numpy as np
 
 from mpcshare import plotting
-from mpcshare.analysis import outcome_rate
 from mpcshare.atomic import atomic_write_text
 from mpcshare.scenario import Scenario
+from mpcshare.sweep.cells import scheme_cell
 from mpcshare.sweep.scenes import SceneFile, run_sweeps, scene_sweep, write_scenes
 from mpcshare.sweep.study import md_table, store_timing, timing_text
 from mpcshare.world.generate import CorridorParams, FieldParams, SceneParams
@@ -102,25 +101,6 @@ def classify(rows: list[dict[str, Any]], scenes: list[SceneFile]) -> dict[str, A
     return {"passable": passable, "trials": trials}
 
 
-def cell_stats(trials: list[dict[str, Any]], passable: dict[str, bool]) -> dict[str, Any]:
-    """Outcome counts with 95 % Wilson intervals and the metrics' spread, for some trials."""
-    n = len(trials)
-    ok = [t for t in trials if passable.get(t["scene"], False)]
-    rates = {
-        "success": outcome_rate(trials, outcome="reached_goal"),
-        "collision": outcome_rate(trials, outcome="collided"),
-        "fall": outcome_rate(trials, outcome="fell"),
-        "freeze": outcome_rate(ok, outcome=lambda t: t["termination"] == "timeout"),
-    }
-    out: dict[str, Any] = {"n": n, "passable": len(ok)}
-    out.update({key: dataclasses.asdict(r) for key, r in rates.items()})
-    out["intervention_mm"] = [1e3 * float(t["mean_intervention_m"]) for t in trials]
-    out["alpha_tv"] = [float(t["alpha_total_variation"]) for t in trials]
-    out["other"] = sorted({t["termination"] for t in trials} - {"goal", "collision", "fall",
-                                                                   "timeout"})
-    return out
-
-
 def _label(group: str) -> str:
     return group.replace("-", ", ")
 
@@ -167,7 +147,7 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
         for s in series:
             ts = [t for (tg, ts_), v in trials.items() if ts_ == s and g in (tg, "all")
                   for t in v]
-            cells[(g, s)] = cell_stats(ts, passable)
+            cells[(g, s)] = scheme_cell(ts, passable)
 
     rates = [{"group": _label(g), "series": s, "outcome": key, **cells[(g, s)][key]}
              for g in [*groups, "all"] for s in series for key, _ in OUTCOMES]

@@ -5,10 +5,10 @@ the same unconstrained problem (the scenarios' sequencer: Q_a = I, R_a = 1e-3 I,
 so they must give the same closed loop. Each trial of the sweeps
 (``experiments/sweeps/sequencer_obstacles.toml``, ``sequencer_doorway.toml``: horizons 1 and
 10 x 30 seeds on paper-obstacles and on paper-doorway) runs one seed with all four backends
-one after the other in the same worker (:func:`compare_backends`) and records, for each
-backend against riccati: the termination, the steps, the largest pose and increment
-differences along the traces, the fallbacks, and the solve-time distribution (per-step wall
-time of the sequencer's step, as ``solve_us`` in the trace). Local process pool (fork
+one after the other in the same worker (:func:`mpcshare.sweep.trials.compare_backends`) and
+records, for each backend against riccati: the termination, the steps, the largest pose and
+increment differences along the traces, the fallbacks, and the solve-time distribution
+(per-step wall time of the sequencer's step, as ``solve_us`` in the trace). Local process pool (fork
 start), into ``runs/sequencer.sqlite`` (resumable)::
 
     python experiments/study_sequencer.py figures
@@ -16,119 +16,23 @@ start), into ``runs/sequencer.sqlite`` (resumable)::
 
 from __future__ import annotations
 
-import json
-import math
 import sys
-from collections import defaultdict
-from collections.abc import Iterable
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from mpcshare import plotting
-from mpcshare._angles import wrap_angle
 from mpcshare.atomic import atomic_write_text
-from mpcshare.runner import simulate
-from mpcshare.runspec import RunSpec
 from mpcshare.sweep import Sweep, load_spec
-from mpcshare.sweep.study import Study, md_table, store_timing, timing_text
+from mpcshare.sweep.cells import backend_group
+from mpcshare.sweep.study import Study, group_rows, md_table, store_timing, timing_text
+from mpcshare.sweep.trials import BACKENDS, EDGES_US, compare_backends
 
 NAME = "sequencer"
 HERE = Path(__file__).resolve().parent
 SPECS = (HERE / "sweeps" / "sequencer_obstacles.toml", HERE / "sweeps" / "sequencer_doorway.toml")
 RUNS = HERE.parent / "runs"
 WORKERS = 2
-BACKENDS = ("riccati", "casadi", "osqp", "daqp")
-#: Edges of the solve-time histogram in [us]: 100 log-spaced bins from 1 us to 100 ms (a
-#: step outside is counted in the first or last bin).
-EDGES_US = np.logspace(0.0, 5.0, 101)
-
-
-def compare_backends(spec: RunSpec) -> dict[str, Any]:
-    """One seed run with every backend of :data:`BACKENDS`; each compared with riccati.
-
-    ``backend`` is ignored (all four run); ``horizon`` as for ``run_trial`` (the sweeps set
-    ``sequencer.horizon`` instead).
-
-    Returns
-    -------
-    dict
-        riccati's ``summary.json``, plus ``cmp``: per backend ``termination``, ``steps``,
-        ``same_outcome`` (termination and steps equal to riccati's), ``max_dpose_m`` (largest
-        |(x, y)| difference from riccati's trace over the steps both have) and
-        ``max_dtheta_rad``, ``max_du`` (largest |U - U_riccati| component), ``fallbacks``,
-        ``solve_us_median``, ``solve_us_p99`` and ``hist`` (counts of per-step solve times in
-        the bins :data:`EDGES_US`).
-    """
-    traces: dict[str, Any] = {}
-    summaries: dict[str, dict[str, Any]] = {}
-    for b in BACKENDS:
-        res, s = simulate(replace(spec, backend=b))
-        traces[b], summaries[b] = res, s
-    ref = traces["riccati"]
-    cmp: dict[str, Any] = {}
-    for b in BACKENDS:
-        res = traces[b]
-        n = min(len(res.records), len(ref.records))
-        dxy = np.hypot(res.column("x")[:n] - ref.column("x")[:n],
-                       res.column("y")[:n] - ref.column("y")[:n])
-        dth = np.abs(wrap_angle(res.column("theta")[:n] - ref.column("theta")[:n]))
-        du = np.max(np.abs(np.column_stack([res.column(f"u_{a}")[:n] - ref.column(f"u_{a}")[:n]
-                                            for a in ("x", "y", "theta")])), axis=1)
-        solve = res.column("solve_us")
-        s = summaries[b]
-        cmp[b] = {
-            "termination": s["termination"], "steps": s["steps"],
-            "same_outcome": s["termination"] == summaries["riccati"]["termination"]
-            and s["steps"] == summaries["riccati"]["steps"],
-            "max_dpose_m": float(dxy.max()) if n else 0.0,
-            "max_dtheta_rad": float(dth.max()) if n else 0.0,
-            "max_du": float(du.max()) if n else 0.0,
-            "fallbacks": s["sequencer"]["fallbacks"],
-            "solve_us_median": s["sequencer"]["solve_us_median"],
-            "solve_us_p99": s["sequencer"]["solve_us_p99"],
-            "hist": np.histogram(np.clip(solve, EDGES_US[0], EDGES_US[-1]),
-                                 bins=EDGES_US)[0].tolist(),
-        }
-    return {**summaries["riccati"], "cmp": cmp}
-
-
-def quantile_from_hist(counts: np.ndarray, q: float) -> float:
-    """The q-quantile of pooled solve times from histogram counts (geometric bin centre)."""
-    c = np.cumsum(counts)
-    if c[-1] == 0:
-        return float("nan")
-    i = int(np.searchsorted(c, q * c[-1]))
-    return float(math.sqrt(EDGES_US[i] * EDGES_US[i + 1]))
-
-
-def group_stats(rows: Iterable[dict[str, Any]], backend: str) -> dict[str, Any]:
-    """One (scenario, horizon, backend) group: agreement with riccati and solve times."""
-    rows = list(rows)
-    p = f"cmp_{backend}_"
-    hist = np.sum([json.loads(r[p + "hist"]) for r in rows], axis=0) if rows \
-        else np.zeros(len(EDGES_US) - 1)
-    med = np.array([r[p + "solve_us_median"] for r in rows], dtype=float)
-    p99 = np.array([r[p + "solve_us_p99"] for r in rows], dtype=float)
-    return {
-        "n": len(rows),
-        "same": sum(int(r[p + "same_outcome"]) for r in rows),
-        "goal": sum(r[p + "termination"] == "goal" for r in rows),
-        "max_dpose_m": max((r[p + "max_dpose_m"] for r in rows), default=float("nan")),
-        "max_dtheta_rad": max((r[p + "max_dtheta_rad"] for r in rows), default=float("nan")),
-        "max_du": max((r[p + "max_du"] for r in rows), default=float("nan")),
-        "fallbacks": sum(int(r[p + "fallbacks"]) for r in rows),
-        "median_of_medians_us": float(np.median(med)) if med.size else float("nan"),
-        "median_p99_us": float(np.median(p99)) if p99.size else float("nan"),
-        "max_p99_us": float(np.max(p99)) if p99.size else float("nan"),
-        "pooled_p50_us": quantile_from_hist(hist, 0.5),
-        "pooled_p99_us": quantile_from_hist(hist, 0.99),
-        "steps": int(hist.sum()),
-        "hist": hist,
-        "medians": med,
-    }
 
 
 def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]:
@@ -161,11 +65,10 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
             rows += [{**x, "scenario_name": sw.scenario} for x in r]
             reports.append(rep)
             timings.append(store_timing(r))
-    by: dict[tuple, list] = defaultdict(list)
-    for r in rows:
-        by[(r["scenario_name"], int(r["sequencer.horizon"]))].append(r)
-    groups = [{"scenario": sc, "M": m, "backend": b, **group_stats(g, b)}
-              for (sc, m), g in sorted(by.items()) for b in BACKENDS]
+    runs = group_rows(rows, lambda r: (r["scenario_name"], int(r["sequencer.horizon"])),
+                      ("scenario", "M"), lambda g: {"rows": g})
+    groups = [{"scenario": c["scenario"], "M": c["M"], "backend": b,
+               **backend_group(c["rows"], b)} for c in runs for b in BACKENDS]
     fig = plotting.plot_solve_times(
         groups, EDGES_US,
         title="Sequencer step wall time per backend (same trials; 2 worker processes on a "

@@ -16,7 +16,8 @@ the turn part (U_theta) are high-passed at 2 Hz (4th-order Butterworth, zero pha
 energy is summed over all steps and over the correction-phase steps (alpha > 0) alone; a
 cell's gain is 10 log10 of the energy of U (or U_m) over that of U_h, pooled over its trials.
 
-The trial function is :func:`tremor_trial` (the real closed loop plus those energies), on a
+The trial function is :func:`mpcshare.sweep.trials.tremor_trial` (the real closed loop plus
+those energies; a cell's gains are :func:`mpcshare.sweep.cells.tremor_cell`'s), on a
 local process pool (fork start), into ``runs/tremor.sqlite`` (resumable)::
 
     python experiments/study_tremor.py figures
@@ -28,83 +29,26 @@ import json
 import math
 import sys
 from collections import defaultdict
-from collections.abc import Iterable
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from scipy import signal
 
 from mpcshare import plotting
-from mpcshare.analysis import BAND, band_energies, db, jackknife_gain_db, signal_parts
+from mpcshare.analysis import BAND, signal_parts
 from mpcshare.runner import simulate
-from mpcshare.runspec import RunSpec
-from mpcshare.sequencer import first_step_gain
 from mpcshare.sweep import Sweep, load_spec
-from mpcshare.sweep.study import Study, md_table, store_timing, timing_text
+from mpcshare.sweep.cells import TREMOR_PARTS as PARTS
+from mpcshare.sweep.cells import tremor_cell
+from mpcshare.sweep.study import Study, group_rows, md_table, narrow, store_timing, timing_text
+from mpcshare.sweep.trials import TREMOR_SIGNALS as SIGNALS
+from mpcshare.sweep.trials import tremor_trial
 
 NAME = "tremor"
 HERE = Path(__file__).resolve().parent
 SPEC = HERE / "sweeps" / "tremor.toml"
 RUNS = HERE.parent / "runs"
 WORKERS = 2
-PARTS = ("fwd", "rot")
-SIGNALS = ("uh", "u", "um")
-
-
-def tremor_trial(spec: RunSpec) -> dict[str, Any]:
-    """One trial: ``summary.json`` plus, under ``band``, the band energies of U_h, U and U_m.
-
-    :func:`mpcshare.analysis.band_energies`, with the sequencer's first-step gain g
-    (:func:`mpcshare.sequencer.first_step_gain`, x axis).
-    """
-    res, summary = simulate(spec)
-    g = float(first_step_gain(res.scenario.sequencer)[0])
-    return {**summary, "band": band_energies(res, SIGNALS, gain=g)}
-
-
-def cell_stats(rows: Iterable[dict[str, Any]]) -> dict[str, Any]:
-    """Pooled band gains (dB) of U and of the blend relative to U_h, and the outcomes."""
-    rows = list(rows)
-
-    def total(key: str) -> float:
-        return float(sum(r[key] for r in rows if r.get(key) is not None))
-
-    out: dict[str, Any] = {"n": len(rows), "goal": sum(int(r["reached_goal"]) for r in rows),
-                           "collisions": sum(int(r["collided"]) for r in rows),
-                           "mean_alpha": float(np.mean([r["mean_alpha"] for r in rows])),
-                           "n_corr": total("band_n_corr"),
-                           "g": rows[0]["band_g"] if rows else float("nan")}
-    nc = [r for r in rows if r.get("band_pred_seq_corr") is not None]
-    w = np.array([r["band_n_corr"] for r in nc], dtype=float)
-    for key in ("pred_seq_corr", "pred_blend_corr", "alpha_corr"):
-        v = np.array([r[f"band_{key}"] for r in nc], dtype=float)
-        out[key] = float(np.sum(v * w) / np.sum(w)) if w.sum() > 0 else float("nan")
-    for key in ("pred_seq", "pred_blend"):
-        v = out[f"{key}_corr"]
-        out[f"{key}_db"] = 20 * math.log10(v) if v > 0 else float("nan")
-    n_all = total("band_n_all")
-    for p in PARTS:
-        for where in ("all", "corr"):
-            uh = total(f"band_{p}_uh_{where}")
-            u_i = np.array([r[f"band_{p}_uh_{where}"] or 0.0 for r in rows], dtype=float)
-            gains = {}
-            for sig, name in (("u", "seq"), ("um", "blend")):
-                # Total band power of the signal over U_h's, and the part of it coherent with
-                # U_h's band signal: 20 log10 |beta|, beta the least-squares gain on U_h.
-                out[f"{p}_{name}_pow_{where}"] = db(total(f"band_{p}_{sig}_{where}"), uh)
-                c_i = np.array([r[f"band_{p}_{sig}x_{where}"] or 0.0 for r in rows], dtype=float)
-                gains[name] = (c_i, u_i)
-                g_db, se = jackknife_gain_db(c_i, u_i)
-                out[f"{p}_{name}_{where}"], out[f"{p}_{name}_se_{where}"] = g_db, se
-                out[f"{p}_{name}_anti_{where}"] = bool(c_i.sum() < 0)  # beta < 0
-            d, se = jackknife_gain_db(*gains["seq"], *gains["blend"])
-            out[f"{p}_diff_{where}"], out[f"{p}_diff_se_{where}"] = d, se
-        # RMS of U_h's band part per step: mm (fwd) or mrad (rot).
-        out[f"{p}_uh_rms"] = 1e3 * math.sqrt(total(f"band_{p}_uh_all") / n_all) \
-            if n_all > 0 else float("nan")
-    return out
 
 
 def _r(value: Any) -> float:
@@ -131,9 +75,13 @@ def psd_example(seed: int = 0, amplitude: float = 0.08) -> dict[str, Any]:
 
 
 def _quick(sweep: Sweep) -> Sweep:
-    grid = {"sequencer.horizon": (1,), "sequencer.r": (sweep.grid["sequencer.r"][0],),
-            "human.tremor_amplitude": (0.0, 0.08)}
-    return replace(sweep, grid={**sweep.grid, **grid}, seeds=(0,))
+    return narrow(sweep, {"sequencer.horizon": (1,), "sequencer.r": sweep.grid["sequencer.r"][:1],
+                          "human.tremor_amplitude": (0.0, 0.08)}, seeds=(0,))
+
+
+def cell(r: dict[str, Any]) -> tuple:
+    """A cell: horizon M, R_a = r I's r, tremor amplitude."""
+    return int(r["sequencer.horizon"]), _r(r["sequencer.r"]), float(r["human.tremor_amplitude"])
 
 
 def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]:
@@ -156,12 +104,7 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
         sweep = _quick(sweep)
     with Study(NAME, out_dir, quick, runs=RUNS, workers=WORKERS) as st:
         rows, rep = st.run(sweep, tremor_trial)
-    groups: dict[tuple, list] = defaultdict(list)
-    for r in rows:
-        groups[(int(r["sequencer.horizon"]), _r(r["sequencer.r"]),
-                float(r["human.tremor_amplitude"]))].append(r)
-    cells = [{"M": m, "r": rr, "amp": a, **cell_stats(g)}
-             for (m, rr, a), g in sorted(groups.items())]
+    cells = group_rows(rows, cell, ("M", "r", "amp"), tremor_cell)
 
     psd = psd_example()
     f = psd["f"]

@@ -15,10 +15,13 @@ temporary one in the quick setting), its workers (serial when quick) and its clo
 from __future__ import annotations
 
 import concurrent.futures as cf
+import json
 import multiprocessing
 import tempfile
 import time
-from collections.abc import Iterable
+from collections import defaultdict
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import replace
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -30,8 +33,8 @@ from mpcshare.sweep.spec import Sweep, Trial
 from mpcshare.sweep.store import Store
 
 __all__ = [
-    "Study", "by_trial", "fmt_value", "md_table", "run_study_sweep", "store_timing",
-    "timing_text", "wilson_interval",
+    "Study", "by_trial", "fmt_value", "from_json", "group_rows", "md_table", "narrow",
+    "run_study_sweep", "store_timing", "timing_text", "wilson_interval",
 ]
 
 
@@ -121,6 +124,48 @@ def run_study_sweep(sweep: Sweep, store_path: Path, fn: Any, workers: int) -> tu
         spec_hash = sweep.with_trial(trial_fn_name(fn)).spec_hash
         rows = [r for r in store.rows(spec_hash) if r["status"] == "ok"]
     return rows, rep
+
+
+def group_rows(rows: Iterable[dict[str, Any]], key: Callable[[dict[str, Any]], tuple],
+               names: Sequence[str], stats: Callable[[list[dict[str, Any]]], dict[str, Any]],
+               order: Callable[[tuple], Any] | None = None) -> list[dict[str, Any]]:
+    """A study's cells: its rows grouped by ``key``, one dict per group.
+
+    Parameters
+    ----------
+    rows : iterable of dict
+        The store's rows.
+    key : callable
+        ``key(row) -> tuple``: the group's fields (hashable, one per name).
+    names : sequence of str
+        The fields' names in each cell.
+    stats : callable
+        ``stats(group's rows) -> dict``, e.g. one of :mod:`mpcshare.sweep.cells`.
+    order : callable, optional
+        ``order(key) -> sort key`` of the cells (default: the key itself).
+
+    Returns
+    -------
+    list of dict
+        ``{name: field, ..., **stats(rows)}`` per group, sorted.
+    """
+    groups: dict[tuple, list[dict[str, Any]]] = defaultdict(list)
+    for r in rows:
+        groups[key(r)].append(r)
+    items = sorted(groups.items(), key=lambda kv: kv[0] if order is None else order(kv[0]))
+    return [{**dict(zip(names, k, strict=True)), **stats(g)} for k, g in items]
+
+
+def narrow(sweep: Sweep, grid: dict[str, Sequence[Any]] | None = None,
+           seeds: Sequence[int] | None = None) -> Sweep:
+    """The sweep on fewer values (a quick setting): ``grid`` replaces those keys' values."""
+    out = replace(sweep, grid={**sweep.grid, **{k: tuple(v) for k, v in (grid or {}).items()}})
+    return out if seeds is None else replace(out, seeds=tuple(seeds))
+
+
+def from_json(text: Any) -> Any:
+    """A store's JSON column as Python (lists are stored as JSON text)."""
+    return json.loads(text) if isinstance(text, str) else text
 
 
 def by_trial(sweep: Sweep, rows: Iterable[dict[str, Any]]) -> list[tuple[Trial, dict[str, Any]]]:
