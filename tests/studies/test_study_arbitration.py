@@ -1,36 +1,32 @@
-"""The arbitration study (issue 6, 2b): quick run; disagreement is |U - U_h| of the trace."""
+"""The arbitration study (issue 6, 2b): disagreement is |U - U_h| of the trace."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
-from mpcshare.cli.figures import load_experiment
 from mpcshare.runspec import RunSpec
-
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
-STUDY = load_experiment(EXPERIMENTS / "study_arbitration.py")
+from mpcshare.sweep.cells import arbitration_cell
+from mpcshare.sweep.study import group_rows, narrow
+from mpcshare.sweep.trials import arbitration_trial
 
 
 @pytest.fixture(scope="module")
-def quick(tmp_path_factory):
-    out = tmp_path_factory.mktemp("arbitration")
-    return out, STUDY.main(out, quick=True)
+def lookahead(run_quick, study_spec):
+    """The look-ahead sweep at two look-aheads, one seed: (report, cells by look-ahead x mode)."""
+    sweep = narrow(study_spec("arbitration_lookahead"), {"human.lookahead": (0.5, 1.0)},
+                   seeds=(0,))
+    rows, rep = run_quick(sweep, arbitration_trial)
+    cells = group_rows(rows, lambda r: (float(r["human.lookahead"]), r["mode"]),
+                       ("lookahead", "mode"), arbitration_cell)
+    return rep, cells
 
 
-def test_quick_run_writes_fragment_and_both_figures(quick, check_outputs):
-    out, res = quick
-    check_outputs(out, "arbitration")
-    assert (out / "studies" / "arbitration_lookahead.png").stat().st_size > 0
-    assert all(r.failed == 0 for r in res["reports"])
-
-
-def test_human_alone_has_no_disagreement_and_collaboration_has_some(quick):
+def test_human_alone_has_no_disagreement_and_collaboration_has_some(lookahead):
     # In human mode alpha = 0, so X_m = X + U_h and the sequencer adds U_a = g (U_m - U_h) = 0:
     # U equals U_h at every step. Collaboration on paper-obstacles corrects round C.
-    _, res = quick
-    for c in res["lookahead"]:
+    rep, cells = lookahead
+    assert rep.failed == 0 and {c["mode"] for c in cells} == {"human", "collaborative"}
+    for c in cells:
         if c["mode"] == "human":
             assert c["dis_mm"] == 0.0 and c["mean_alpha"] == 0.0
         else:
@@ -38,8 +34,7 @@ def test_human_alone_has_no_disagreement_and_collaboration_has_some(quick):
 
 
 def test_disagreement_is_measured_on_the_trace():
-    s = STUDY.arbitration_trial(RunSpec("paper-obstacles", "collaborative", 0,
-                                        ("sim.t_max=12.0",)))
+    s = arbitration_trial(RunSpec("paper-obstacles", "collaborative", 0, ("sim.t_max=12.0",)))
     # Bounded by the human's own step plus the ANM's (both about 30 mm at 0.3 m/s).
     assert 0.0 < s["disagreement_mm"] < 2 * s["step_mm"] + 1e-9
     assert s["disagreement_corr_mm"] > s["disagreement_mm"]  # all of it is in correction

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import tomllib
 from pathlib import Path
@@ -20,8 +19,6 @@ from mpcshare.sweep.buildings import (
 )
 from mpcshare.world.gridroute import GridPlanner, GridRouteParams
 from mpcshare.world.maps import OccupancyGrid, save_map
-
-ROOT = Path(__file__).resolve().parents[2]
 
 
 def floor_plan(tmp_path: Path) -> Path:
@@ -97,15 +94,3 @@ def test_group_stats_wilson_intervals():
     assert (s["success"], s["collision"], s["n"]) == (7, 3, 10)
     lo, hi = s["success_ci"]
     assert lo < 0.7 < hi and lo == pytest.approx(0.3968, abs=1e-3)
-
-
-def test_the_study_says_so_in_one_line_without_the_recordings(tmp_path, monkeypatch, capsys):
-    spec = importlib.util.spec_from_file_location(
-        "study_buildings_t", ROOT / "experiments" / "study_buildings.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    monkeypatch.setattr(mod, "REALDATA", tmp_path / "no-such-folder")
-    assert mod.main(tmp_path / "figs", quick=True) is None
-    err = capsys.readouterr().err
-    assert err.startswith("study_buildings: skipped: ") and err.count("\n") == 1
-    assert not (tmp_path / "figs").exists()

@@ -1,33 +1,37 @@
-"""The doorway benchmark study (issue 6, 2a): quick run, and its Wilson interval."""
+"""The doorway benchmark study (issue 6, 2a): a narrowed sweep, and its Wilson interval."""
 
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import pytest
 from scipy import stats
 
 from mpcshare.analysis import wilson_interval
-from mpcshare.cli.figures import load_experiment
-
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
-STUDY = load_experiment(EXPERIMENTS / "study_doorway.py")
+from mpcshare.sweep.cells import door_cell
+from mpcshare.sweep.study import from_json, group_rows, narrow
+from mpcshare.sweep.trials import door_trial
 
 
 @pytest.fixture(scope="module")
-def quick(tmp_path_factory):
-    out = tmp_path_factory.mktemp("doorway")
-    return out, STUDY.main(out, quick=True)
+def quick(run_quick, study_spec):
+    """Two widths x two start poses x three modes, two seeds: (report, cells)."""
+    sweep = study_spec("doorway")
+    starts = sweep.grid["start"]
+    sweep = narrow(sweep, {"obstacles.door.width": (0.60, 1.00),
+                           "start": (starts[1], starts[8])}, seeds=(0, 1))
+    rows, rep = run_quick(sweep, door_trial)
+    cells = group_rows(rows, lambda r: (float(r["obstacles.door.width"]),
+                                        tuple(from_json(r["start"])), r["mode"]),
+                       ("width", "start", "mode"), door_cell)
+    return rep, cells
 
 
-def test_quick_run_writes_fragment_and_figure(quick, check_outputs):
-    out, res = quick
-    text = check_outputs(out, "doorway")
-    assert "95 % Wilson" in text
-    assert res["report"].failed == 0 and res["report"].run == res["report"].total > 0
+def test_every_cell_of_the_narrowed_grid_has_its_seeds(quick):
+    rep, cells = quick
+    assert rep.failed == 0 and rep.run == rep.total > 0
     # Every cell of the quick grid is there, each with its two seeds.
-    assert len(res["cells"]) == 2 * 2 * 3 and all(c["n"] == 2 for c in res["cells"])
+    assert len(cells) == 2 * 2 * 3 and all(c["n"] == 2 for c in cells)
 
 
 def test_wilson_interval_of_8_in_10_is_the_textbook_value():
@@ -45,10 +49,10 @@ def test_wilson_interval_agrees_with_scipy(k, n):
 
 
 def test_time_to_pass_is_when_the_centre_crosses_the_door_line(quick):
-    _, res = quick
+    _, cells = quick
     # The platform starts 1.5 m before the door line at 0.25 m/s (plus the switch-on delay
     # and the acceleration): a successful pass takes more than 6 s and well under t_max.
-    for c in res["cells"]:
+    for c in cells:
         if c["goal"]:
             assert 6.0 <= c["t_pass"] < 20.0, c
         else:

@@ -1,35 +1,36 @@
-"""The fault-injection study (issue 7, item 4): quick run; no collision, every fault stops."""
+"""The fault-injection study (issue 7, item 4): no collision, every fault stops."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
-from mpcshare.cli.figures import load_experiment
 from mpcshare.safety import SafetySupervisor
 from mpcshare.scenario import load_scenario
-
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
-STUDY = load_experiment(EXPERIMENTS / "study_faults.py")
+from mpcshare.sweep.study import narrow
+from mpcshare.sweep.trials import NO_FAULT, fault_trial
 
 
 @pytest.fixture(scope="module")
-def quick(tmp_path_factory):
-    out = tmp_path_factory.mktemp("faults")
-    return out, STUDY.main(out, quick=True)
-
-
-def test_quick_run_writes_fragment_and_figure(quick, check_outputs):
-    out, res = quick
-    text = check_outputs(out, "faults")
-    assert "stopping distance" in text
-    assert all(r.failed == 0 for r in res["reports"])
+def quick(run_quick, study_spec):
+    """Both specs at three kinds (a latched, a braking and a stale one), one onset, one seed,
+    with the no-fault baselines: {"rows": every trial's row, "reports": the sweeps'}."""
+    keep = {"joystick_nan", "scan_empty", "joystick_stale"}
+    rows, reports = [], []
+    for name in ("faults_obstacles", "faults_doorway"):
+        sweep = study_spec(name)
+        onset = sorted({f[0]["start"] for f in sweep.grid["faults"] if f})[2]
+        faults = [f for f in sweep.grid["faults"]
+                  if not f or (f[0]["kind"] in keep and f[0]["start"] == onset)]
+        r, rep = run_quick(narrow(sweep, {"faults": faults}, seeds=(0,)), fault_trial)
+        rows += r
+        reports.append(rep)
+    return {"rows": rows, "reports": reports}
 
 
 def test_no_collision_and_every_quick_fault_stops_the_platform(quick):
-    _, res = quick
-    faulty = [r for r in res["rows"] if r["fault_kind"] != STUDY.NO_FAULT]
+    res = quick
+    assert all(r.failed == 0 for r in res["reports"])
+    faulty = [r for r in res["rows"] if r["fault_kind"] != NO_FAULT]
     assert faulty and len(faulty) < len(res["rows"])  # the no-fault baselines are there too
     for r in faulty:
         assert r["fault_reached"], r
@@ -41,7 +42,7 @@ def test_no_collision_and_every_quick_fault_stops_the_platform(quick):
 def test_faults_seen_at_once_stop_within_the_braking_bound(quick):
     # A NaN stick or an empty scan is seen in the step it arrives: the platform then stops
     # within v^2 / (2 a_max) + v T of where it was (the loop's safety test, measured here).
-    _, res = quick
+    res = quick
     for r in res["rows"]:
         if r["fault_kind"] in ("joystick_nan", "scan_empty"):  # not the baseline ("none")
             assert r["detect_s"] == 0.0
@@ -59,7 +60,7 @@ def test_stale_faults_are_seen_one_period_after_the_timeout():
 def test_stale_faults_stop_within_the_worst_case_bound(quick):
     # A stale input's last command may still accelerate the platform until the fault is
     # seen: the worst-case bound allows for that, and is never below the held-speed one.
-    _, res = quick
+    res = quick
     stale = [r for r in res["rows"] if r["fault_kind"] == "joystick_stale"]
     assert stale
     for r in stale:

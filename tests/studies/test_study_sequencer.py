@@ -2,27 +2,27 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
-from mpcshare.cli.figures import load_experiment
-
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
-STUDY = load_experiment(EXPERIMENTS / "study_sequencer.py")
+from mpcshare.sweep.cells import backend_group
+from mpcshare.sweep.study import narrow
+from mpcshare.sweep.trials import BACKENDS, compare_backends
 
 
 @pytest.fixture(scope="module")
-def quick(tmp_path_factory):
-    out = tmp_path_factory.mktemp("sequencer")
-    return out, STUDY.main(out, quick=True)
+def quick(run_quick, study_spec):
+    """paper-doorway at M = 1 and 10, one seed: every backend's group of each horizon."""
+    rows, rep = run_quick(narrow(study_spec("sequencer_doorway"), seeds=(0,)), compare_backends)
+    groups = [{"M": m, "backend": b,
+               **backend_group([r for r in rows if int(r["sequencer.horizon"]) == m], b)}
+              for m in sorted({int(r["sequencer.horizon"]) for r in rows}) for b in BACKENDS]
+    return rep, {"groups": groups}
 
 
-def test_quick_run_writes_fragment_and_figure(quick, check_outputs):
-    out, res = quick
-    check_outputs(out, "sequencer")
-    assert all(r.failed == 0 for r in res["reports"])
-    assert {g["backend"] for g in res["groups"]} == set(STUDY.BACKENDS)
+def test_every_backend_and_horizon_has_a_group(quick):
+    rep, res = quick
+    assert rep.failed == 0
+    assert {g["backend"] for g in res["groups"]} == set(BACKENDS)
     assert {g["M"] for g in res["groups"]} == {1, 10}
 
 

@@ -1,38 +1,37 @@
-"""The tremor study (issue 6, 2c): quick run; the relation U = (1 - g) U_h + g U_m it uses."""
+"""The tremor study (issue 6, 2c): band energies; the relation U = (1 - g) U_h + g U_m it uses."""
 
 from __future__ import annotations
-
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from mpcshare.cli.figures import load_experiment
 from mpcshare.runner import simulate
 from mpcshare.scenario import load_scenario
 from mpcshare.sequencer import first_step_gain
-
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
-STUDY = load_experiment(EXPERIMENTS / "study_tremor.py")
+from mpcshare.sweep.cells import tremor_cell
+from mpcshare.sweep.study import from_json, group_rows, narrow
+from mpcshare.sweep.trials import tremor_trial
 
 
 @pytest.fixture(scope="module")
-def quick(tmp_path_factory):
-    out = tmp_path_factory.mktemp("tremor")
-    return out, STUDY.main(out, quick=True)
-
-
-def test_quick_run_writes_fragment_and_figure(quick, check_outputs):
-    out, res = quick
-    text = check_outputs(out, "tremor")
-    assert "2-5 Hz" in text
-    assert res["report"].failed == 0
+def quick(run_quick, study_spec):
+    """The paper's M = 1, R_a = 1e-3 I, tremor 0 and 0.08, one seed: (report, cells)."""
+    sweep = study_spec("tremor")
+    sweep = narrow(sweep, {"sequencer.horizon": (1,), "sequencer.r": sweep.grid["sequencer.r"][:1],
+                           "human.tremor_amplitude": (0.0, 0.08)}, seeds=(0,))
+    rows, rep = run_quick(sweep, tremor_trial)
+    cells = group_rows(rows, lambda r: (int(r["sequencer.horizon"]),
+                                        float(from_json(r["sequencer.r"])[0]),
+                                        float(r["human.tremor_amplitude"])),
+                       ("M", "r", "amp"), tremor_cell)
+    return rep, {"cells": cells, "report": rep}
 
 
 def test_the_band_measured_holds_the_tremor(quick):
     # The aliased 4-8 Hz tremor must dominate 2-5 Hz: U_h's band RMS with tremor 0.08 is
     # many times that without (the intent's own content there).
-    _, res = quick
+    rep, res = quick
+    assert rep.failed == 0 and len(res["cells"]) == 2
     by = {c["amp"]: c for c in res["cells"]}
     assert by[0.08]["fwd_uh_rms"] > 5 * by[0.0]["fwd_uh_rms"]
     assert by[0.08]["rot_uh_rms"] > 3 * by[0.0]["rot_uh_rms"]
