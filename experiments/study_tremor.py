@@ -39,7 +39,7 @@ from mpcshare.analysis import BAND, signal_parts
 from mpcshare.runner import simulate
 from mpcshare.sweep import Sweep, load_spec
 from mpcshare.sweep.cells import TREMOR_PARTS as PARTS
-from mpcshare.sweep.cells import tremor_cell
+from mpcshare.sweep.cells import carried_vs_blend, tremor_cell
 from mpcshare.sweep.study import Study, group_rows, md_table, narrow, store_timing, timing_text
 from mpcshare.sweep.trials import TREMOR_SIGNALS as SIGNALS
 from mpcshare.sweep.trials import tremor_trial
@@ -185,16 +185,60 @@ def _pm(v: float, se: float, anti: bool = False) -> str:
     return f"{v:+.2f}" + ("" if math.isnan(se) else f" ± {se:.2f}") + ("\\*" if anti else "")
 
 
-def compare(c: dict[str, Any], part: str, where: str = "corr") -> str:
-    """``below``, ``above`` or ``same``: U's carried tremor against the blend's in one cell.
+def verdict_text(tremor_cells: list[dict]) -> str:
+    """The fragment's verdict on eq. 22: U against the blend, part by part, over the cells."""
+    verdicts = {p: defaultdict(list) for p in PARTS}
+    for c in tremor_cells:
+        for p in PARTS:
+            verdicts[p][carried_vs_blend(c, p)].append(c)
 
-    Below / above: the difference is more than 0.1 dB and more than two jackknife standard
-    errors from 0; otherwise the two are not told apart (``same``).
-    """
-    d, se = c[f"{part}_diff_{where}"], c[f"{part}_diff_se_{where}"]
-    if math.isnan(d) or math.isnan(se) or abs(d) <= max(0.1, 2 * se):
-        return "same"
-    return "below" if d < 0 else "above"
+    def count(p: str) -> str:
+        v = verdicts[p]
+        return (f"U carries less tremor than the blend in {len(v['below'])}, more in "
+                f"{len(v['above'])}, and the two are not told apart in {len(v['same'])} of "
+                f"the {len(tremor_cells)} cells with tremor")
+
+    fwd_above = sorted(verdicts["fwd"]["above"], key=lambda c: -c["fwd_diff_corr"])
+    turn_below = verdicts["rot"]["below"]
+    turn_out = sum(c["rot_blend_anti_corr"] or c["rot_blend_corr"] > 0 for c in turn_below)
+    turn_se = [c["rot_diff_se_corr"] for c in tremor_cells if not math.isnan(c["rot_diff_se_corr"])]
+    turn_pow = [c["rot_blend_pow_corr"] for c in tremor_cells
+                if not math.isnan(c["rot_blend_pow_corr"])]
+    if not tremor_cells:
+        return "No cell with tremor."
+    return (
+        f"**Forward part** (the v axis's tremor): {count('fwd')} (over the correction "
+        "steps; below / above: more than 0.1 dB and two jackknife standard errors over "
+        "the trials)"
+        + (f"; the largest excess of U over the blend is {fwd_above[0]['fwd_diff_corr']:+.2f}"
+           f" ± {fwd_above[0]['fwd_diff_se_corr']:.2f} dB (M = {fwd_above[0]['M']}, r = "
+           f"{fwd_above[0]['r']:g}, tremor {fwd_above[0]['amp']:g})" if fwd_above else "")
+        + ". **Turn part** (the omega axis's): " + count("rot")
+        + (f"; but there the ANM's own heading commands (U_c's theta part, mostly not "
+           f"correlated with U_h) put {min(turn_pow):+.0f} to {max(turn_pow):+.0f} dB of "
+           "band power re U_h into the blend over the correction steps, so the turn "
+           f"part's carried tremor is poorly resolved (standard error of U - blend up to "
+           f"{max(turn_se):.1f} dB)" if turn_se and turn_pow else "")
+        + ". "
+        + (f"U comes out below the blend in the turn part only where the blend's in-phase "
+           f"gain beta is outside [0, 1]: in {turn_out} of those {len(turn_below)} cells "
+           "the blend's turn part is in antiphase with U_h's tremor (beta < 0, marked *) "
+           "or larger than it (beta > 1); with U = (1 - g) U_h + g U_m, beta_U = (1 - g) + "
+           "g beta_m, so U can be below the blend only there: in that sense the claim holds "
+           "for the turn part in those cells, by mixing back some of U_h. "
+           if turn_below else "")
+        + ("So the paper's claim of eq. 22, that the sequencer passes less of the human's "
+           "variation than the plain blend, does not hold in our model where it is "
+           "measured cleanly (the forward part), as reading (a) says it cannot: with "
+           "U_h's path through X_m counted, "
+           "U = (1 - g) U_h + g U_m lies between U_h and the blend, the same as the blend "
+           "at the paper's R_a = 1e-3 I (g = 0.999) and for M >= 5 (g -> 1 at r <= 1), nearer "
+           "U_h as R_a grows (g = Q/(Q + R) at M = 1). Note also that the blend itself "
+           "passes far more of the forward tremor than 1 - alpha would: U_c's step length "
+           "is the human's, so the ANM carries the v axis's tremor too."
+           if not verdicts["fwd"]["below"] else
+           "In the forward part U is below the blend in some cells: see the table.")
+    )
 
 
 def fragment(sweep: Sweep, cells: list[dict], rep: Any, timing: tuple[float, int],
@@ -217,59 +261,7 @@ def fragment(sweep: Sweep, cells: list[dict], rep: Any, timing: tuple[float, int
                  f"(forward) and {ctrl[0.0]['rot_uh_rms']:.3g} mrad (turn) per step, against "
                  f"{ctrl[0.08]['fwd_uh_rms']:.3g} mm and {ctrl[0.08]['rot_uh_rms']:.3g} mrad "
                  "with tremor 0.08: U_h's band power is the tremor's. ")
-    verdicts = {p: defaultdict(list) for p in PARTS}
-    for c in tremor_cells:
-        for p in PARTS:
-            verdicts[p][compare(c, p)].append(c)
-
-    def count(p: str) -> str:
-        v = verdicts[p]
-        return (f"U carries less tremor than the blend in {len(v['below'])}, more in "
-                f"{len(v['above'])}, and the two are not told apart in {len(v['same'])} of "
-                f"the {len(tremor_cells)} cells with tremor")
-
-    fwd_above = sorted(verdicts["fwd"]["above"], key=lambda c: -c["fwd_diff_corr"])
-    turn_below = verdicts["rot"]["below"]
-    turn_out = sum(c["rot_blend_anti_corr"] or c["rot_blend_corr"] > 0 for c in turn_below)
-    turn_se = [c["rot_diff_se_corr"] for c in tremor_cells if not math.isnan(c["rot_diff_se_corr"])]
-    turn_pow = [c["rot_blend_pow_corr"] for c in tremor_cells
-                if not math.isnan(c["rot_blend_pow_corr"])]
-    if tremor_cells:
-        verdict = (
-            f"**Forward part** (the v axis's tremor): {count('fwd')} (over the correction "
-            "steps; below / above: more than 0.1 dB and two jackknife standard errors over "
-            "the trials)"
-            + (f"; the largest excess of U over the blend is {fwd_above[0]['fwd_diff_corr']:+.2f}"
-               f" ± {fwd_above[0]['fwd_diff_se_corr']:.2f} dB (M = {fwd_above[0]['M']}, r = "
-               f"{fwd_above[0]['r']:g}, tremor {fwd_above[0]['amp']:g})" if fwd_above else "")
-            + ". **Turn part** (the omega axis's): " + count("rot")
-            + (f"; but there the ANM's own heading commands (U_c's theta part, mostly not "
-               f"correlated with U_h) put {min(turn_pow):+.0f} to {max(turn_pow):+.0f} dB of "
-               "band power re U_h into the blend over the correction steps, so the turn "
-               f"part's carried tremor is poorly resolved (standard error of U - blend up to "
-               f"{max(turn_se):.1f} dB)" if turn_se and turn_pow else "")
-            + ". "
-            + (f"U comes out below the blend in the turn part only where the blend's in-phase "
-               f"gain beta is outside [0, 1]: in {turn_out} of those {len(turn_below)} cells "
-               "the blend's turn part is in antiphase with U_h's tremor (beta < 0, marked *) "
-               "or larger than it (beta > 1); with U = (1 - g) U_h + g U_m, beta_U = (1 - g) + "
-               "g beta_m, so U can be below the blend only there: in that sense the claim holds "
-               "for the turn part in those cells, by mixing back some of U_h. "
-               if turn_below else "")
-            + ("So the paper's claim of eq. 22, that the sequencer passes less of the human's "
-               "variation than the plain blend, does not hold in our model where it is "
-               "measured cleanly (the forward part), as reading (a) says it cannot: with "
-               "U_h's path through X_m counted, "
-               "U = (1 - g) U_h + g U_m lies between U_h and the blend, the same as the blend "
-               "at the paper's R_a = 1e-3 I (g = 0.999) and for M >= 5 (g -> 1 at r <= 1), nearer "
-               "U_h as R_a grows (g = Q/(Q + R) at M = 1). Note also that the blend itself "
-               "passes far more of the forward tremor than 1 - alpha would: U_c's step length "
-               "is the human's, so the ANM carries the v axis's tremor too."
-               if not verdicts["fwd"]["below"] else
-               "In the forward part U is below the blend in some cells: see the table.")
-        )
-    else:
-        verdict = "No cell with tremor."
+    verdict = verdict_text(tremor_cells)
     lines = [
         "## Study: tremor carried into U, eq. 22 measured (issue 6, 2c)",
         "",

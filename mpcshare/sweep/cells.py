@@ -197,6 +197,18 @@ def tremor_cell(rows: Iterable[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
+def carried_vs_blend(c: dict[str, Any], part: str, where: str = "corr") -> str:
+    """``below``, ``above`` or ``same``: U's carried tremor against the blend's in one cell.
+
+    Below / above: the difference is more than 0.1 dB and more than two jackknife standard
+    errors from 0; otherwise the two are not told apart (``same``).
+    """
+    d, se = c[f"{part}_diff_{where}"], c[f"{part}_diff_se_{where}"]
+    if math.isnan(d) or math.isnan(se) or abs(d) <= max(0.1, 2 * se):
+        return "same"
+    return "below" if d < 0 else "above"
+
+
 def quantile_from_hist(counts: np.ndarray, q: float) -> float:
     """The q-quantile of pooled solve times from histogram counts (geometric bin centre)."""
     c = np.cumsum(counts)
