@@ -73,9 +73,10 @@ validated alone, then every pair of values of two swept keys (or a grid value an
 sample) together; a clash of three or more swept keys that no pair shows is reported by the
 trial that meets it (a failed row naming the key).
 
-A hidden key ``trial = "module:function"`` replaces the trial function. It is for tests and
-benchmarks (:mod:`mpcshare.sweep.testing`), not for studies: the default, the real closed
-loop, is ``mpcshare.runner:run_trial``. Only functions of this package's modules may be named
+A hidden key ``trial = "module:function"`` replaces the trial function: the studies' ones
+(:mod:`mpcshare.sweep.trials`, the closed loop plus what its trace says), or stand-ins for
+tests and benchmarks (:mod:`mpcshare.sweep.testing`); the default, the real closed loop, is
+``mpcshare.runner:run_trial``. Only functions of this package's modules may be named
 (``mpcshare.``...), so a spec file cannot make a sweep import arbitrary code.
 """
 
