@@ -250,6 +250,42 @@ def _results(done: dict[str, list[tuple[Trial, dict]]]) -> dict[Any, dict[str, A
     return r
 
 
+def _paper_outcomes_claim(r: dict[Any, dict[str, Any]]) -> dict[str, Any]:
+    """The claim that the fix keeps the paper's outcomes (paper-obstacles, paper-doorway)."""
+    obs = {m: r[("obstacles", m)] for m in ("human", "anm", "collaborative")}
+    door = [r[("doorway", s)] for s in range(10)]
+    return {
+        "claim": "ours keeps the paper's outcomes: paper-obstacles (human alone hits C, "
+                 "ANM alone falls into B, collaboration reaches E) and paper-doorway "
+                 "(10 of 10 trials pass)",
+        "measured": f"human {describe(obs['human'])}, ANM {describe(obs['anm'])}, "
+                    f"collaboration {describe(obs['collaborative'])} (min clearance "
+                    f"{obs['collaborative']['min_clearance_m']:.3f} m); doorway "
+                    f"{_goals(door)}/10",
+        "holds": (obs["human"]["termination"] == "collision" and obs["human"].get("hit") == "C"
+                  and obs["anm"]["termination"] == "fall" and obs["anm"].get("hit") == "B"
+                  and obs["collaborative"]["termination"] == "goal" and _goals(door) == 10),
+    }
+
+
+def _mu_text(r: dict[Any, dict[str, Any]]) -> list[str]:
+    """The mu_human sweep's paragraph and table."""
+    return [
+        "**How much mu_human** (stick reading; seeds 0-2 of each scenario). Too small, "
+        "the person's turn is outweighed by the target, heading and previous-direction "
+        "terms; too large, the ANM follows the pursuing human of paper-obstacles round "
+        "the far side of its C, where the person, in the supervision phase, cuts the "
+        "corner into C (the mediator's straight corridor does not see a turning "
+        "footprint). mu_human = 5 (VFH+'s own target weight) is inside the window:",
+        "",
+        dict_table([{"mu_human": f"{mu:g}",
+                     "paper-limitation": _count([r[("mu", mu, "lim", s)] for s in range(3)]),
+                     "paper-obstacles": _count([r[("mu", mu, "obs", s)] for s in range(3)])}
+                    for mu in MU_SWEEP], cell=str),
+        "",
+    ]
+
+
 def _section(r: dict[Any, dict[str, Any]], mc: dict[tuple[int, str], dict[str, Any]],
              ranges: dict[str, tuple[float, float]], draws: list[dict[str, float]],
              seeds: range, quick: bool,
@@ -336,34 +372,8 @@ def _section(r: dict[Any, dict[str, Any]], mc: dict[tuple[int, str], dict[str, A
         "",
     ]
     if not quick:
-        obs = {m: r[("obstacles", m)] for m in ("human", "anm", "collaborative")}
-        door = [r[("doorway", s)] for s in range(10)]
-        claims.append({
-            "claim": "ours keeps the paper's outcomes: paper-obstacles (human alone hits C, "
-                     "ANM alone falls into B, collaboration reaches E) and paper-doorway "
-                     "(10 of 10 trials pass)",
-            "measured": f"human {describe(obs['human'])}, ANM {describe(obs['anm'])}, "
-                        f"collaboration {describe(obs['collaborative'])} (min clearance "
-                        f"{obs['collaborative']['min_clearance_m']:.3f} m); doorway "
-                        f"{_goals(door)}/10",
-            "holds": (obs["human"]["termination"] == "collision" and obs["human"].get("hit") == "C"
-                      and obs["anm"]["termination"] == "fall" and obs["anm"].get("hit") == "B"
-                      and obs["collaborative"]["termination"] == "goal" and _goals(door) == 10),
-        })
-        text += [
-            "**How much mu_human** (stick reading; seeds 0-2 of each scenario). Too small, "
-            "the person's turn is outweighed by the target, heading and previous-direction "
-            "terms; too large, the ANM follows the pursuing human of paper-obstacles round "
-            "the far side of its C, where the person, in the supervision phase, cuts the "
-            "corner into C (the mediator's straight corridor does not see a turning "
-            "footprint). mu_human = 5 (VFH+'s own target weight) is inside the window:",
-            "",
-            dict_table([{"mu_human": f"{mu:g}",
-                         "paper-limitation": _count([r[("mu", mu, "lim", s)] for s in range(3)]),
-                         "paper-obstacles": _count([r[("mu", mu, "obs", s)] for s in range(3)])}
-                        for mu in MU_SWEEP], cell=str),
-            "",
-        ]
+        claims.append(_paper_outcomes_claim(r))
+        text += _mu_text(r)
     text += [
         f"**Monte Carlo** ({n_mc} draws, each run under both schemes with the same seed): "
         "ditch near edge U" + str(ranges["edge"]) + " m; the person's reaction "
