@@ -47,8 +47,9 @@ FUNCTIONS: dict[str, tuple[Callable[..., Any], int, int]] = {
     "ceil": (math.ceil, 1, 1),
 }
 
-#: Longest expression text [characters].
+#: Longest expression text [characters], and deepest nesting of its operations.
 MAX_LENGTH = 4000
+MAX_DEPTH = 50
 
 _BINOPS: dict[type, Callable[[Any, Any], Any]] = {
     ast.Add: lambda a, b: a + b,
@@ -115,9 +116,21 @@ def compile_expression(text: str, variables: Collection[str]) -> Expression:
         raise ValueError(f"not an expression: {e.msg}") from None
     except (ValueError, RecursionError, MemoryError):
         raise ValueError("not an expression (too deeply nested?)") from None
+    if _depth(tree.body) > MAX_DEPTH:
+        raise ValueError(f"expression nested deeper than {MAX_DEPTH} levels")
     names: list[str] = []
     _check(tree.body, set(variables), names)
     return Expression(text, tuple(dict.fromkeys(names)), tree)
+
+
+def _depth(root: ast.AST) -> int:
+    """How deep the tree goes (without recursion: ``- - - ... x`` may be thousands deep)."""
+    deepest, stack = 0, [(root, 1)]
+    while stack:
+        node, d = stack.pop()
+        deepest = max(deepest, d)
+        stack.extend((child, d + 1) for child in ast.iter_child_nodes(node))
+    return deepest
 
 
 def _check(node: ast.AST, variables: set[str], names: list[str]) -> None:
