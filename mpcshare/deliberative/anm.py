@@ -119,7 +119,8 @@ class AutonomousNavigationModule:
         else:
             uh = np.asarray(u_h, dtype=float).reshape(3)
             s = math.hypot(uh[0], uh[1])
-        r_turn = s / (self.T * self.platform.omega_max)
+        rate = self.T * self.platform.omega_max  # underflows to 0 for a denormal omega_max
+        r_turn = s / rate if rate > 0.0 else math.inf
         points = self.vfh.update(scan, pose)
         res = self.vfh.direction(pose, target_direction, human_direction, r_turn)
         if res.blocked:
