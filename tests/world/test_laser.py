@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from mpcshare.scenario import load_scenario
@@ -249,9 +249,39 @@ circles_st = st.lists(
 )
 
 
+#: Below this distance in [m] between a beam's line and tangency to a circle, the beam grazes
+#: it: the discriminant b^2 - (|w|^2 - r^2) ~ 2 r margin is then within rounding (~1e-13 for
+#: coordinates of a few metres) of 0, so the two frames may disagree on hit or miss, and a
+#: miss shows whatever lies behind. Beyond 1e-9 m rounding moves a range by < 1e-8 m.
+GRAZE = 1e-9
+
+
+def _ambiguous_beams(circles, pose, params=EXACT):
+    """(n,) mask: the beam grazes a circle ahead, or its exact range is at a range limit."""
+    ox, oy, th = pose
+    laser = Laser(params, World(_world_of_circles(circles)))
+    a = th + laser.angles
+    dx, dy = np.cos(a), np.sin(a)
+    out = np.zeros(len(a), dtype=bool)
+    for cx, cy, r in circles:
+        wx, wy = cx - ox, cy - oy
+        ahead = dx * wx + dy * wy > 0.0
+        out |= ahead & (np.abs(np.abs(dx * wy - dy * wx) - r) < GRAZE)
+    true = laser.true_ranges(pose)
+    for limit in (params.range_min, params.range_max):
+        out |= np.abs(true - limit) < GRAZE
+    return out
+
+
 @settings(max_examples=40, deadline=None)
 @given(circles_st, st.floats(-math.pi, math.pi), st.floats(-3, 3), st.floats(-3, 3),
        st.floats(-math.pi, math.pi))
+# Beam 12 grazes the first circle and meets the second behind it: one frame reads the first
+# (1.129 m), the other misses it and reads the second (1.964 m). Both are finite, so the
+# claim as first stated ("at most 2 beams flip between hit and miss") failed here.
+@example([(-0.04911917910240507, -1.1405411487726407, 0.16806911267458574),
+          (0.2748219282890681, -2.614755985754418, 0.6648300359955376)],
+         -0.7308754819569288, 0.0, 0.0, 0.0)
 def test_rotating_a_circle_world_and_the_scanner_together_leaves_ranges_unchanged(
     circles, phi, x, y, th
 ):
@@ -259,13 +289,16 @@ def test_rotating_a_circle_world_and_the_scanner_together_leaves_ranges_unchange
     assume(all(math.hypot(cx - x, cy - y) > r + 1e-6 for cx, cy, r in circles))
     c, s = math.cos(phi), math.sin(phi)
     rot = [(c * cx - s * cy, s * cx + c * cy, r) for cx, cy, r in circles]
+    pose_b = (c * x - s * y, s * x + c * y, th + phi)
     a = scan_of(_world_of_circles(circles), (x, y, th)).ranges
-    b = scan_of(_world_of_circles(rot), (c * x - s * y, s * x + c * y, th + phi)).ranges
-    fa, fb = np.isfinite(a), np.isfinite(b)
-    # Grazing beams may flip between hit and miss; everything else matches to rounding.
-    both = fa & fb
-    assert (fa != fb).sum() <= 2
-    assert np.allclose(a[both], b[both], atol=1e-7)
+    b = scan_of(_world_of_circles(rot), pose_b).ranges
+    # Every beam that neither grazes a circle nor ends at a range limit reads the same in
+    # both frames: the same kind (hit, +inf, -inf) and the same range to rounding.
+    clear = ~(_ambiguous_beams(circles, (x, y, th)) | _ambiguous_beams(rot, pose_b))
+    assert np.array_equal(np.isfinite(a[clear]), np.isfinite(b[clear]))
+    assert np.array_equal(a[clear & ~np.isfinite(a)], b[clear & ~np.isfinite(a)])
+    both = clear & np.isfinite(a)
+    assert np.allclose(a[both], b[both], rtol=0, atol=1e-7)
 
 
 @settings(max_examples=40, deadline=None)
