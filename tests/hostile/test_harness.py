@@ -23,7 +23,6 @@ run. :func:`test_harness_ran_enough_cases` checks that at least :data:`MIN_CASES
 from __future__ import annotations
 
 import contextlib
-import datetime as dt
 import io
 import json
 import math
@@ -44,6 +43,8 @@ from hypothesis import strategies as st
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+
+from _toml import to_toml, toml_value  # noqa: E402  (tests/_toml.py)
 
 from mpcshare.cli import build_parser, main  # noqa: E402
 from mpcshare.scenario import builtin_scenarios, override_keys  # noqa: E402
@@ -301,55 +302,6 @@ values = st.one_of(
 )
 
 
-def _toml_str(s: str) -> str:
-    out = []
-    for ch in s:
-        if ch in '"\\':
-            out.append("\\" + ch)
-        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
-            out.append(f"\\u{ord(ch):04x}")
-        else:
-            out.append(ch)
-    return '"' + "".join(out) + '"'
-
-
-def toml_value(v: Any) -> str:
-    """A value in TOML's inline syntax (dates and times included)."""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return _toml_str(v)
-    if isinstance(v, dt.date | dt.time):
-        return v.isoformat()
-    if isinstance(v, list | tuple):
-        return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{" + ", ".join(f"{_toml_str(str(k))} = {toml_value(x)}"
-                               for k, x in v.items()) + "}"
-    raise TypeError(type(v))
-
-
-def to_toml(doc: dict[str, Any]) -> str:
-    """A TOML document as ``"key" = value`` lines (integers beyond 64 bits fall back)."""
-    lines = []
-    for k, v in doc.items():
-        try:
-            text = toml_value(v)
-            tomllib.loads(f"v = {text}")
-        except (TypeError, tomllib.TOMLDecodeError):
-            text = "0"  # TOML has no such value (an integer beyond 64 bits)
-        lines.append(f"{_toml_str(k)} = {text}\n")
-    return "".join(lines)
-
-
 def _paths(node: Any, prefix: tuple = ()) -> list[tuple]:
     out = []
     items = node.items() if isinstance(node, dict) else enumerate(node)
@@ -380,7 +332,7 @@ def edited_toml(draw, text: str) -> str:
             node[path[-1]] = draw(values)
         if not doc:
             break
-    return to_toml(doc)
+    return to_toml(doc, unrepresentable="0")  # e.g. an integer beyond 64 bits
 
 
 # -- byte-level corruption -----------------------------------------------------------------

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from _toml import to_toml  # tests/_toml.py
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -33,50 +34,7 @@ OBSTACLES = SHIPPED["paper-obstacles"].read_text(encoding="utf-8")
 
 
 
-# -- a minimal TOML writer (inline tables), enough for any document tomllib returns ---------
-
-def _toml_str(s: str) -> str:
-    out = []
-    for ch in s:
-        o = ord(ch)
-        if ch == '"':
-            out.append('\\"')
-        elif ch == "\\":
-            out.append("\\\\")
-        elif o < 0x20 or o == 0x7F:
-            out.append(f"\\u{o:04x}")
-        else:
-            out.append(ch)
-    return '"' + "".join(out) + '"'
-
-
-def toml_value(v: Any) -> str:
-    """One TOML value (inline form)."""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return _toml_str(v)
-    if isinstance(v, dt.date | dt.time):
-        return v.isoformat()
-    if isinstance(v, list | tuple):
-        return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{" + ", ".join(f"{_toml_str(k)} = {toml_value(x)}" for k, x in v.items()) + "}"
-    raise TypeError(type(v))
-
-
-def to_toml(doc: dict[str, Any]) -> str:
-    """A TOML document whose top-level keys are ``"key" = value`` lines."""
-    return "".join(f"{_toml_str(k)} = {toml_value(v)}\n" for k, v in doc.items())
-
+# -- the TOML writer (tests/_toml.py), enough for any document tomllib returns -----------
 
 def test_toml_writer_round_trips():
     doc = tomllib.loads(OBSTACLES)
