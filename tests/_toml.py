@@ -3,8 +3,8 @@
 The package writes only what a scenario or a sweep spec can hold and refuses dates on
 purpose (a ``TypeError``). The hostile-input tests must write back any document
 ``tomllib`` returns, dates and times included, and their fuzzers plant dates where numbers
-belong, so they use this writer (one copy for ``tests/hostile`` and ``tests/safety``).
-Import it as ``from _toml import to_toml, toml_value`` (``tests/`` is on pytest's
+belong, so they use this writer and :func:`value_paths` (one copy for ``tests/hostile`` and
+``tests/safety``). Import it as ``from _toml import to_toml`` (``tests/`` is on pytest's
 ``pythonpath``).
 """
 
@@ -58,3 +58,14 @@ def to_toml(doc: dict[str, Any], unrepresentable: str | None = None) -> str:
                 text = unrepresentable
         lines.append(f"{_package_value(str(k))} = {text}\n")
     return "".join(lines)
+
+
+def value_paths(node: Any, prefix: tuple = ()) -> list[tuple]:
+    """Every key path in a document (tables and arrays entered), parents before children."""
+    out = []
+    items = node.items() if isinstance(node, dict) else enumerate(node)
+    for k, v in items:
+        out.append((*prefix, k))
+        if isinstance(v, dict | list):
+            out.extend(value_paths(v, (*prefix, k)))
+    return out

@@ -35,7 +35,6 @@ import subprocess
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -44,7 +43,7 @@ from hypothesis import strategies as st
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
-from _toml import to_toml, toml_value  # noqa: E402  (tests/_toml.py)
+from _toml import to_toml, toml_value, value_paths  # noqa: E402  (tests/_toml.py)
 
 from mpcshare.cli import build_parser, main  # noqa: E402
 from mpcshare.scenario import builtin_scenarios, override_keys  # noqa: E402
@@ -302,22 +301,12 @@ values = st.one_of(
 )
 
 
-def _paths(node: Any, prefix: tuple = ()) -> list[tuple]:
-    out = []
-    items = node.items() if isinstance(node, dict) else enumerate(node)
-    for k, v in items:
-        out.append((*prefix, k))
-        if isinstance(v, dict | list):
-            out.extend(_paths(v, (*prefix, k)))
-    return out
-
-
 @st.composite
 def edited_toml(draw, text: str) -> str:
     """The document with one to three values replaced, deleted or added."""
     doc = tomllib.loads(text)
     for _ in range(draw(st.integers(1, 3))):
-        paths = _paths(doc)
+        paths = value_paths(doc)
         op = draw(st.sampled_from(["replace", "replace", "delete", "add"]))
         path = draw(st.sampled_from(paths))
         node = doc

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from _toml import to_toml  # tests/_toml.py
+from _toml import to_toml, value_paths  # tests/_toml.py
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -308,16 +308,6 @@ values = st.recursive(
 random_docs = st.dictionaries(keys, values, max_size=7)
 
 
-def _paths(node: Any, prefix: tuple = ()) -> list[tuple]:
-    out = []
-    items = node.items() if isinstance(node, dict) else enumerate(node)
-    for k, v in items:
-        out.append((*prefix, k))
-        if isinstance(v, dict | list):
-            out.extend(_paths(v, (*prefix, k)))
-    return out
-
-
 def _parent(doc: Any, path: tuple) -> Any:
     node = doc
     for k in path[:-1]:
@@ -336,7 +326,7 @@ def mutated_scenarios(draw) -> str:
     if op == "truncate":
         return text[: draw(st.integers(0, len(text)))]
     doc = tomllib.loads(text)
-    paths = _paths(doc)
+    paths = value_paths(doc)
     if op == "negate":
         paths = [p for p in paths if isinstance(_parent(doc, p)[p[-1]], int | float)
                  and not isinstance(_parent(doc, p)[p[-1]], bool)]
