@@ -16,6 +16,16 @@ thinned to waypoints ``spacing`` apart for the human model's pursuit.
 Start/goal pairs (:func:`sample_pairs`) are drawn from a passed-in
 ``numpy.random.Generator``: both traversable with ``r_start`` clearance, in the same
 connected region, at least ``min_distance`` apart in a straight line.
+
+Why :mod:`mpcshare.world.route` is a second planner, not this one: it plans for scenes made
+of obstacle geometry (circles, polygons, holes, doorways), where each cell's clearance is
+the exact distance to the obstacles and a route is then checked exactly, footprint by
+footprint along the legs and turns, with a wider inflation on a failed check. A map from
+scans has no such geometry and has unknown cells, and a building's map is far larger than a
+scene, hence the distance transform, the coarse cells and A* here. The two share only the
+form of the clearance cost; their edge costs, corner rules and tie-breaking differ, so one
+search in place of both would change either the buildings study's routes or the generated
+scenes.
 """
 
 from __future__ import annotations

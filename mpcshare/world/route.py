@@ -16,6 +16,17 @@ than the cell path did. The answer is checked exactly (:func:`route_clearance`, 
 own footprint-to-obstacle distance) and the search repeated with a wider inflation if the
 check fails, so a route returned is one the footprint can follow with ``clearance`` to
 spare: driving each leg along its heading and turning on the spot at each waypoint.
+
+Why :mod:`mpcshare.world.gridroute` is a second planner, not this one: it plans on an
+occupancy grid built from a recording (free, occupied and *unknown* cells, no obstacle
+geometry to measure a footprint against), over maps of a whole building, so it takes the
+clearance from a distance transform of the blocked cells, coarsens the grid and searches
+goal-directed (A*) instead of Dijkstra over every cell, and it has no exact check to fall
+back on. Both share only the form of the clearance cost (``1 + weight`` at the least
+clearance, falling linearly to 1 at the preferred one); the edge costs (this module: the
+mean of both ends' factors; there: the target cell's), the corner rule (there: no corner
+cutting) and the tie-breaking differ, so one search in place of both would change either
+the generated scenes or the buildings study's routes.
 """
 
 from __future__ import annotations
