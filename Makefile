@@ -29,9 +29,14 @@ studies: $(TEST_STAMP)
 	for s in experiments/study_*.py; do MPLBACKEND=Agg $(BIN)/python $$s figures || exit 1; done
 	MPLBACKEND=Agg $(BIN)/mpcshare figures --out figures
 
+# pytest on TEST_WORKERS processes (pytest-xdist; 0: in this process). Each test file runs
+# whole, in order, on one worker (--dist loadfile): a file's module fixtures and its count
+# checks stay together. 2, not "auto": a container's cpu_count can be the host's.
+TEST_WORKERS ?= 2
+
 test: $(TEST_STAMP)
 	$(BIN)/ruff check mpcshare experiments tests
-	MPLBACKEND=Agg SDL_VIDEODRIVER=dummy $(BIN)/python -m pytest
+	MPLBACKEND=Agg SDL_VIDEODRIVER=dummy $(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 # ROS 1: Debian's rospy lives in the system Python 3.11 (/usr/lib/python3/dist-packages), so
 # the ROS tests get a second venv made from that python3 with --system-site-packages, in
