@@ -21,9 +21,12 @@ import pytest
 
 from mpcshare.cli import main
 
-# The human drives 0.3 m and stands still: nothing ends the run before t_max (about 1 ms of
-# wall time per simulated step: a 600 s run takes several seconds).
-LONG = ["--mode", "human", "--set", "sim.t_max=600", "--set", "human.route=[[0.3, 0.0]]"]
+# The human drives 0.3 m and stands still: nothing ends the run before t_max. The longest
+# run allowed, 3600 s, takes about 22 s of wall time (0.6 ms a step measured), some 9x the
+# wait before the interrupt (twice a short run's ~1 s, plus 0.5 s), and it is interrupted,
+# so the length costs nothing. At 600 s (~4 s) the margin was under 2x: on a loaded machine
+# a SIGINT once came as the run ended (exit 0, nothing on stderr).
+LONG = ["--mode", "human", "--set", "sim.t_max=3600", "--set", "human.route=[[0.3, 0.0]]"]
 SHORT = ["--mode", "human", "--set", "sim.t_max=1.0"]
 
 
