@@ -11,6 +11,7 @@ import csv
 import errno
 import json
 import os
+import resource
 import signal
 import subprocess
 import sys
@@ -22,10 +23,9 @@ import pytest
 from mpcshare.cli import main
 
 # The human drives 0.3 m and stands still: nothing ends the run before t_max. The longest
-# run allowed, 3600 s, takes about 22 s of wall time (0.6 ms a step measured), some 9x the
-# wait before the interrupt (twice a short run's ~1 s, plus 0.5 s), and it is interrupted,
-# so the length costs nothing. At 600 s (~4 s) the margin was under 2x: on a loaded machine
-# a SIGINT once came as the run ended (exit 0, nothing on stderr).
+# run allowed, 3600 s, takes about 22 s of CPU (0.6 ms a step measured), some 10x what it
+# has used when it is interrupted (twice a short run's CPU), and it is interrupted, so the
+# length costs nothing.
 LONG = ["--mode", "human", "--set", "sim.t_max=3600", "--set", "human.route=[[0.3, 0.0]]"]
 SHORT = ["--mode", "human", "--set", "sim.t_max=1.0"]
 
@@ -55,24 +55,55 @@ def _spawn(out: Path, extra: list[str]) -> subprocess.Popen:
     )
 
 
+def _children_cpu_s() -> float:
+    """User + system CPU seconds of this process's ended (waited-for) children."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def _wait_for_cpu(p: subprocess.Popen, seconds: float) -> None:
+    """Return once the running child ``p`` has used ``seconds`` of CPU (Linux /proc)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    deadline = time.monotonic() + 300.0  # a hang, not a slow machine: ~4 s on a quiet one
+    while time.monotonic() < deadline:
+        try:
+            fields = Path(f"/proc/{p.pid}/stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            return  # it has ended (the caller's poll() says so)
+        if fields[0] == "Z" or (int(fields[11]) + int(fields[12])) / tick >= seconds:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"the run did not use {seconds:.1f} s of CPU in 300 s")
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
 def test_interrupted_run_leaves_nothing_or_a_whole_output(tmp_path, sig):
     fresh, reused = tmp_path / "fresh", tmp_path / "reused"
-    # A complete earlier run in `reused` (a subprocess, timed: start-up is what the kill
-    # below must come after, so that it lands in the loop, not in the imports).
-    t0 = time.perf_counter()
+    # A complete earlier run in `reused` (a subprocess, its CPU time measured: start-up is
+    # what the interrupt below must come after, so that it lands in the loop, not in the
+    # imports, where a library's bare `except:` may swallow a KeyboardInterrupt).
+    cpu0 = _children_cpu_s()
     p = _spawn(reused, SHORT)
     p.communicate(timeout=120)
-    startup = time.perf_counter() - t0
+    startup = _children_cpu_s() - cpu0
     assert p.returncode == 0 and check_outputs(reused) is not None
     before = {p.name: p.read_bytes() for p in reused.iterdir()}
     procs = [_spawn(fresh, LONG), _spawn(reused, LONG)]
-    time.sleep(2 * startup + 0.5)
+    for p in procs:
+        # CPU, not wall time: on a loaded machine a wall-clock wait once sent the SIGINT
+        # into the start-up (exit 0 and nothing on stderr, the interrupt lost).
+        _wait_for_cpu(p, 2 * startup + 0.2)
     for p in procs:
         assert p.poll() is None, "the run ended before it was interrupted: make it longer"
         p.send_signal(sig)
     for p in procs:
-        _, err = p.communicate(timeout=60)
+        try:
+            _, err = p.communicate(timeout=60)
+        except subprocess.TimeoutExpired:  # say how the child stood towards the signal
+            status = Path(f"/proc/{p.pid}/status").read_text().splitlines()
+            p.kill()
+            raise AssertionError([ln for ln in status if ln.startswith(("State", "Sig"))]) \
+                from None
         if sig == signal.SIGINT:
             # 130, or death by SIGINT: when the interrupt lands in main()'s lazy imports,
             # CPython kills itself with SIGINT at exit although main() caught it (strace:
