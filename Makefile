@@ -31,12 +31,15 @@ studies: $(TEST_STAMP)
 
 # pytest on TEST_WORKERS processes (pytest-xdist; 0: in this process). Each test file runs
 # whole, in order, on one worker (--dist loadfile): a file's module fixtures and its count
-# checks stay together. 2, not "auto": a container's cpu_count can be the host's.
+# checks stay together. Files go out in collection order (--no-loadscope-reorder), where
+# conftest.py puts those with a `slow` test first. 2, not "auto": a container's cpu_count
+# can be the host's.
 TEST_WORKERS ?= 2
 
 test: $(TEST_STAMP)
 	$(BIN)/ruff check mpcshare experiments tests
-	MPLBACKEND=Agg SDL_VIDEODRIVER=dummy $(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile
+	MPLBACKEND=Agg SDL_VIDEODRIVER=dummy $(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile \
+		--no-loadscope-reorder
 
 # ROS 1: Debian's rospy lives in the system Python 3.11 (/usr/lib/python3/dist-packages), so
 # the ROS tests get a second venv made from that python3 with --system-site-packages, in

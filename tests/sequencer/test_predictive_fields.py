@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from mpcshare.execution.plant import Unicycle
 from mpcshare.sequencer.predictive import PredictiveParams
@@ -50,6 +51,7 @@ def run_field(sc, seed: int) -> tuple[float, float, float]:
     return least, d0 - math.hypot(gx - x[0], gy - x[1]), world.clearance(plant.footprint(x))
 
 
+@pytest.mark.slow  # a third of the suite's CPU: conftest.py runs its file first
 def test_200_random_fields_straight_driver_zero_collisions():
     scenes = generate_scenes("field", N_FIELDS, seed=14,
                              params=FieldParams(driver="straight", length=(2.5, 3.5)))
