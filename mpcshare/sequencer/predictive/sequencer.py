@@ -254,6 +254,15 @@ class PredictiveSequencer:
                                iters)
         plan = command_profile((0.0, 0.0), vel if np.isfinite(vel).all() else (0.0, 0.0),
                                self.N, self.T, self.platform)
+        # Neither passes the check (a point a hair closer than the check asks, the laser's
+        # noise, the tracking's error): of the two motions the platform can still make,
+        # the one that keeps farther from every point. (The stop brakes straight on; the
+        # plan shifted was safe a step ago and may turn away: braking instead of it drove
+        # the platform into a box it was steering round.)
+        if (pr is not None and shifted is not None and pr.violation(shifted) <= 0.05
+                and pr.clearance(shifted) > pr.clearance(plan)):
+            return self._apply(t0, pr, shifted, f"{status}+{SHIFTED}", True, pose, human,
+                               iters)
         if pr is None:
             pose = np.where(np.isfinite(pose), pose, 0.0)
         return self._apply(t0, pr, plan, f"{status}+{BRAKE}", True, pose, human, iters)
