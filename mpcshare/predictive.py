@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-from mpcshare.deliberative.predictive import PredictiveMediator
+from mpcshare.deliberative.predictive import STICK_AT_REST, Escape, PredictiveMediator
 from mpcshare.scenario import Scenario
 from mpcshare.sequencer import SequencerStep
 from mpcshare.sequencer.predictive.sequencer import PredictiveSequencer
@@ -29,6 +29,8 @@ class PredictiveLayer:
         sc = scenario
         self.mediator = PredictiveMediator(sc.mediator, sc.predictive, sc.platform, T)
         self.sequencer = PredictiveSequencer(sc.predictive, sc.platform, T)
+        self.escape = Escape(sc.predictive, T)
+        self.escape_speed = sc.predictive.escape_speed
         self.platform = sc.platform
         self.v_nominal = sc.anm.v_nominal
         self.last_mediator = None
@@ -39,21 +41,30 @@ class PredictiveLayer:
         """Forget alpha, the plan and the memory."""
         self.mediator.reset()
         self.sequencer.reset()
+        self.escape.reset()
         self.plans = []
 
     def step(self, d, pose, vel, human, u_h, scan, fail):
         """(deliberative output with the predictive alpha, SequencerStep)."""
         theta_c = float("nan") if d.blocked else float(d.theta_c)
-        med = self.mediator.step(pose, human, theta_c, d.anm.points)
+        med = self.mediator.step(pose, human, theta_c, d.anm.points, self.escape.floor)
         self.last_mediator = med
+        theta_c = med.direction  # VFH's, or the footprint's way where that is blocked
         # The ANM goes at the human's speed (the paper's rule), or, while the person turns
         # the platform on the spot, at the nominal speed scaled by the stick's deflection:
         # they want to go somewhere, and alpha says who chooses the way.
         pl = self.platform
         stick = min(1.0, math.hypot(human[0] / pl.v_max, human[1] / pl.omega_max))
         speed = max(abs(float(human[0])), stick * self.v_nominal)
-        ps = self.sequencer.step(pose, vel, human, (speed, theta_c), med.alpha, scan=scan,
-                                 fail=fail)
+        anm = (speed, theta_c)
+        # Its forward path blocked at once, or the platform stalled: the ANM backs out,
+        # turning toward theta_c (straight back when VFH has no direction), see
+        # deliberative.predictive.Escape.
+        if self.escape.step(pose, vel, med.d_c, not math.isfinite(theta_c),
+                            stick >= STICK_AT_REST):
+            back = theta_c if math.isfinite(theta_c) else float(pose[2])
+            anm = (-min(speed, self.escape_speed), back)
+        ps = self.sequencer.step(pose, vel, human, anm, med.alpha, scan=scan, fail=fail)
         self.plans.append(ps.x)
         # the mediated increment: the reference's first stage, X_m(1) - X(0)
         d = replace(d, alpha=med.alpha, phase=med.phase, p_h=med.p_h, p_c=med.p_c,

@@ -28,6 +28,24 @@ below it for ``alpha_hold`` seconds (a release delay), and while the person's st
 is at rest (no path to judge, P = 1 in the paper) the target is held, so that a pause in
 front of a danger does not hand the chair back to them for a moment. ``phase`` is eq. 5's
 (``correction`` where P_h <= P0).
+
+The ANM's signal goes forward toward theta_c. Where the footprint swept toward theta_c is
+blocked within ``escape_release`` (VFH's valley is one for a disc narrower than the
+platform), the directions up to ``anm_search`` degrees either side are swept too and the
+nearest free one is the ANM's (:meth:`PredictiveMediator._search`). Where its forward path
+is blocked at once (free for less than one ``path_step``, or VFH finds no valley), or the
+platform has stood still for ``escape_stall`` seconds, while the person asks to move, no
+forward plan leaves the spot, and a plan that tracks forward references and ends at rest
+stays at rest: the chair would freeze with its nose at the obstacle. There the ANM backs
+out (:class:`Escape`): its signal reverses at ``escape_speed``, turning toward theta_c,
+until its forward path is free for ``escape_release`` and it has backed two ``path_step``
+(or ``escape_max`` has been backed), as a driver backs out of a dead end; the sequencer
+keeps the footprint off every point behind as ahead. Backing out and going forward again
+are the ANM's manoeuvre: while it lasts (and until the platform has gone ``escape_max``
+forward after it), alpha's target in the correction phase is 1. (With eq. 5's blend, two
+paths blocked alike give alpha = 1/2, and the blend of a person turning one way and an ANM
+turning the other drives straight back into the obstacle: measured, the platform shuttled
+back and forth.)
 """
 
 from __future__ import annotations
@@ -47,6 +65,8 @@ from mpcshare.sequencer.predictive.problem import box_clearances
 STICK_AT_REST = 0.02
 #: A human speed below this [m/s] is turning on the spot (judged by the stick's direction).
 STILL_SPEED = 0.05
+#: Spacing in [deg] of the directions swept when VFH's is blocked for the footprint.
+SEARCH_STEP = 15.0
 
 
 def arc_path(pose, v: float, omega: float, length: float, step: float) -> np.ndarray:
@@ -119,6 +139,85 @@ def swept_free_distance(path: np.ndarray, points: np.ndarray, step: float, half_
     return float(min(lookahead, hit[0] * step))
 
 
+class Escape:
+    """When the ANM's signal backs out (module docstring): ``step(...) -> bool``.
+
+    Parameters
+    ----------
+    predictive : PredictiveParams
+        ``escape_speed`` (0: never), ``escape_release``, ``escape_max``, ``path_step``.
+    T : float
+        Control period in [s].
+    """
+
+    def __init__(self, predictive: PredictiveParams, T: float) -> None:
+        self.params = predictive
+        self.T = float(T)
+        self.reset()
+
+    def reset(self) -> None:
+        """Not backing out; armed."""
+        self.active = False
+        self.backed = 0.0  # distance backed in this escape [m]
+        self.time = 0.0  # time in this escape [s]
+        self.armed = True  # False after an escape that ended by its cap
+        self.forward = 0.0  # distance gone forward since it ended so [m]
+        self.still = 0.0  # time the platform has stood still while asked to move [s]
+        self.commit = False  # going forward after backing out (the ANM's manoeuvre)
+        self.committed = 0.0  # distance gone forward in it [m]
+        self._last: np.ndarray | None = None
+
+    def step(self, pose, vel, d_c: float, blocked: bool, asked: bool) -> bool:
+        """Whether the ANM backs out this step.
+
+        ``vel``: the platform's (v, omega) [m/s, rad/s]; ``d_c``: the free length of its
+        forward path [m]; ``blocked``: VFH found no valley; ``asked``: the person's stick
+        is deflected.
+        """
+        q = self.params
+        pose = np.asarray(pose, dtype=float)
+        still = abs(float(vel[0])) < 0.03 and abs(float(vel[1])) < 0.1
+        self.still = self.still + self.T if (asked and still) else 0.0
+        if self._last is not None:
+            th = float(pose[2])
+            moved = ((pose[0] - self._last[0]) * math.cos(th)
+                     + (pose[1] - self._last[1]) * math.sin(th))
+            if self.active:
+                self.backed += max(0.0, -moved)
+            elif self.commit:
+                self.committed += max(0.0, moved)
+                self.commit = self.committed < q.escape_max
+            elif not self.armed:
+                self.forward += max(0.0, moved)
+                self.armed = self.forward >= q.escape_release
+        self._last = pose[:3].copy()
+        if q.escape_speed <= 0.0:
+            return False
+        if self.active:
+            self.time += self.T
+            done = not asked or (not blocked and d_c >= q.escape_release
+                                 and self.backed >= 2.0 * q.path_step)
+            capped = (self.backed >= q.escape_max
+                      or self.time >= 2.0 * q.escape_max / q.escape_speed)
+            if done or capped:
+                self.active = False
+                self.armed = not capped
+                self.forward = 0.0
+                self.commit, self.committed = asked, 0.0
+        elif asked and self.armed and (blocked or d_c < q.path_step
+                                       or self.still >= q.escape_stall - 1e-9):
+            self.active, self.backed, self.time = True, 0.0, 0.0
+            self.commit = False
+        if not asked:
+            self.commit = False
+        return self.active
+
+    @property
+    def floor(self) -> float:
+        """The least alpha target in the correction phase: 1 during the manoeuvre."""
+        return 1.0 if (self.active or self.commit) else 0.0
+
+
 @dataclass(slots=True)
 class PredictiveMediatorOutput:
     """One step of the predictive mediator (a record: read it only).
@@ -137,6 +236,9 @@ class PredictiveMediatorOutput:
         Their free lengths in [m].
     path_h, path_c : array (S, 3)
         The predicted paths (for figures).
+    direction : float
+        The ANM's direction in [rad] that ``path_c`` heads to: VFH's, or, where the
+        footprint swept toward it is blocked, the searched one (NaN when blocked).
     """
 
     alpha: float
@@ -148,6 +250,7 @@ class PredictiveMediatorOutput:
     d_c: float
     path_h: np.ndarray
     path_c: np.ndarray
+    direction: float = math.nan
 
 
 class PredictiveMediator:
@@ -179,8 +282,10 @@ class PredictiveMediator:
         self._below = 0.0  # time the target has been below alpha [s]
 
     def step(self, pose, human: tuple[float, float], direction: float,
-             points) -> PredictiveMediatorOutput:
+             points, floor: float = 0.0) -> PredictiveMediatorOutput:
         """One step from the human's command (v_h, omega_h) and the ANM's direction [rad].
+
+        ``floor``: the least target in the correction phase (:attr:`Escape.floor`).
 
         ``direction`` NaN: the ANM is blocked (its path has no free length).
         """
@@ -206,6 +311,9 @@ class PredictiveMediator:
                 kmax = pl.omega_max / max(abs(v), STILL_SPEED)
                 path_c = heading_path(pose, direction, q.anm_gain, kmax, look, step)
                 d_c = swept_free_distance(path_c, pts, step, hl, hw, p.margin, look, pose)
+                if d_c < q.escape_release and q.anm_search > 0.0:
+                    direction, path_c, d_c = self._search(pose, direction, path_c, d_c, pts,
+                                                          kmax)
             else:
                 path_c, d_c = empty, 0.0
             p_h = non_collision_index(d_h, p.C)
@@ -216,7 +324,7 @@ class PredictiveMediator:
             target = 0.0
         else:
             eq5 = p_c / (p_h + p_c) if p_h + p_c > 0.0 else 1.0
-            target = min(1.0, (p.P0 - p_h) / q.alpha_band) * eq5
+            target = max(min(1.0, (p.P0 - p_h) / q.alpha_band) * eq5, floor)
         if target < self.alpha:
             self._below += self.T
             if self._below < q.alpha_hold - 1e-9:
@@ -227,4 +335,34 @@ class PredictiveMediator:
                          self.alpha + q.alpha_rate * self.T)
         phase = "supervision" if p_h > p.P0 else "correction"
         return PredictiveMediatorOutput(self.alpha, target, phase, p_h, p_c, d_h, d_c,
-                                        path_h, path_c)
+                                        path_h, path_c, direction)
+
+    def _search(self, pose, direction, path_c, d_c, pts, kmax):
+        """(direction, path, free length) of the ANM's signal, its footprint's way.
+
+        VFH's direction is a free valley for a disc of ``robot_radius`` (less than the
+        footprint's half width, on purpose: a doorway must show a valley); the footprint
+        swept toward it can be blocked, e.g. into a gap narrower than the platform. Then the
+        directions ``direction`` +- 15, 30, .. ``anm_search`` degrees are swept too, nearest
+        first, and the first whose path is free for twice ``escape_release`` is taken (the
+        nearest way round: the freest would lead the platform away from where VFH, i.e.
+        the person, was heading), else the freest if it is free longer than VFH's by at
+        least one ``path_step``.
+        """
+        p, q, pl = self.params, self.predictive, self.platform
+        hl, hw = 0.5 * pl.length, 0.5 * pl.width
+        step, look = q.path_step, p.lookahead
+        best = (d_c, direction, path_c)
+        n = int(q.anm_search // SEARCH_STEP)
+        for i in range(1, n + 1):
+            for sign in (1.0, -1.0):
+                cand = direction + sign * math.radians(i * SEARCH_STEP)
+                path = heading_path(pose, cand, q.anm_gain, kmax, look, step)
+                d = swept_free_distance(path, pts, step, hl, hw, p.margin, look, pose)
+                if d >= min(look, 2.0 * q.escape_release):
+                    return math.remainder(cand, math.tau), path, d
+                if d > best[0] + 1e-9:
+                    best = (d, cand, path)
+        if best[0] >= d_c + step - 1e-9:
+            return math.remainder(best[1], math.tau), best[2], best[0]
+        return direction, path_c, d_c

@@ -83,6 +83,30 @@ class PredictiveParams:
     path_step : float
         Spacing in [m] of the footprints swept along each signal's predicted path for the
         non-collision indices.
+    anm_search : float
+        Where the footprint swept toward VFH's direction is free for less than
+        :attr:`escape_release`, the predictive mediator also sweeps the directions up to
+        this many [deg] either side (every 15 deg) and takes the freest as the ANM's
+        (:meth:`mpcshare.deliberative.predictive.PredictiveMediator.step`); 0: VFH's only.
+    escape_speed : float
+        Speed in [m/s] at which the ANM's signal backs out when its forward path is
+        blocked at once (its free length below one :attr:`path_step`, or VFH finds no
+        valley) while the person asks to move: the reference reverses, turning toward the
+        ANM's direction, so that the plan is not held at rest against the obstacle
+        (:class:`mpcshare.deliberative.predictive.Escape`). 0: never back out.
+    escape_release : float
+        Free length in [m] of the ANM's forward path at which backing out ends (once it
+        has backed at least two :attr:`path_step`).
+    escape_stall : float
+        The ANM also backs out when the platform has stood still (|v| < 0.03 m/s,
+        |omega| < 0.1 rad/s) this long in [s] while the person asks to move, whatever
+        holds it: the blend of two blocked paths (alpha near 1/2 between a person and an
+        ANM turning opposite ways), or a point at the margin beside it that every forward
+        plan's corner would pass a hair too close to (measured: 30 s at rest with the
+        ANM's path free, until a reversing plan was found).
+    escape_max : float
+        Largest distance in [m] backed out in one escape (then the ANM's forward signal
+        again; a new escape only after the platform has gone forward as far).
     """
 
     __pydantic_config__ = ConfigDict(extra="forbid")
@@ -107,6 +131,11 @@ class PredictiveParams:
     alpha_hold: NonNeg = 1.0
     anm_gain: Pos = 3.0
     path_step: Annotated[float, Field(ge=0.005)] = 0.05
+    anm_search: Annotated[float, Field(ge=0, le=180)] = 90.0
+    escape_speed: NonNeg = 0.15
+    escape_release: NonNeg = 0.3
+    escape_stall: NonNeg = 1.0
+    escape_max: NonNeg = 0.6
 
     def __post_init__(self) -> None:
         if self.verify_margin > self.margin:
