@@ -88,6 +88,9 @@ class PredictiveParams:
         :attr:`escape_release`, the predictive mediator also sweeps the directions up to
         this many [deg] either side (every 15 deg) and takes the freest as the ANM's
         (:meth:`mpcshare.deliberative.predictive.PredictiveMediator.step`); 0: VFH's only.
+        45: farther off VFH's valley (which leans toward where the person heads) is
+        turning back; at 90 the platform turned round at corridor corners and drove back
+        down the corridor (3 freezes of the schemes study that 45 does not have).
     escape_speed : float
         Speed in [m/s] at which the ANM's signal backs out when its forward path is
         blocked at once (its free length below one :attr:`path_step`, or VFH finds no
@@ -131,7 +134,7 @@ class PredictiveParams:
     alpha_hold: NonNeg = 1.0
     anm_gain: Pos = 3.0
     path_step: Annotated[float, Field(ge=0.005)] = 0.05
-    anm_search: Annotated[float, Field(ge=0, le=180)] = 90.0
+    anm_search: Annotated[float, Field(ge=0, le=180)] = 45.0
     escape_speed: NonNeg = 0.15
     escape_release: NonNeg = 0.3
     escape_stall: NonNeg = 1.0
