@@ -322,7 +322,8 @@ class Loop:
             s = self.sequencer.step(pose, u_h, d.u_m, fail=seq_fail, obstacle_points=(
                 points if self.guard.points_for_sequencer else None))
         # Guard: execute X(k) + U(k), or brake (a fault, or the protective stop refusing).
-        g = self.guard.execute(self.state, s.u, points, brake=verdict.brake)
+        g = self.guard.execute(self.state, s.u, points, brake=verdict.brake,
+                               command=s.command)
         fault = "+".join(f for f in (verdict.fault, "sequencer_fail" if seq_fail else "") if f)
         rec = step_record(self.k, self.t, pose, raw, u_h, d, s, g, fault, self._clearance())
         self.state = g.out.state

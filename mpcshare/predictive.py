@@ -28,7 +28,8 @@ class PredictiveLayer:
     def __init__(self, scenario: Scenario, T: float) -> None:
         sc = scenario
         self.mediator = PredictiveMediator(sc.mediator, sc.predictive, sc.platform, T)
-        self.sequencer = PredictiveSequencer(sc.predictive, sc.platform, T)
+        self.sequencer = PredictiveSequencer(sc.predictive, sc.platform, T,
+                                             sc.controller.substeps)
         self.escape = Escape(sc.predictive, T)
         self.escape_speed = sc.predictive.escape_speed
         self.platform = sc.platform
@@ -69,4 +70,5 @@ class PredictiveLayer:
         # the mediated increment: the reference's first stage, X_m(1) - X(0)
         d = replace(d, alpha=med.alpha, phase=med.phase, p_h=med.p_h, p_c=med.p_c,
                     d_h=med.d_h, d_c=med.d_c, u_m=ps.x_ref[0] - pose)
-        return d, SequencerStep(ps.u, ps.u - u_h, ps.status, ps.solve_us, ps.fallback)
+        return d, SequencerStep(ps.u, ps.u - u_h, ps.status, ps.solve_us, ps.fallback,
+                               ps.command)

@@ -110,6 +110,25 @@ class ExecutionLayer:
         st, v, w, law = self.controller.run(state, setpoint, T, trajectory)
         return ExecutionOutput(st, v, w, law)
 
+    def hold(self, state: UnicycleState, v: float, omega: float, T: float,
+             trajectory: list[tuple[float, float, float, float, float]] | None = None,
+             ) -> ExecutionOutput:
+        """Hold the command ``(v, omega)`` over one period: the plant, no position controller.
+
+        The plant's substeps reach the command within the acceleration limits, as a
+        velocity-commanded base does (a ``cmd_vel``): the predictive sequencer plans in
+        exactly this motion (:func:`mpcshare.sequencer.predictive.problem.plant_rollout`),
+        so what it checked is what is driven.
+        """
+        n = self.controller.params.substeps
+        dt = T / n
+        st = state
+        for _ in range(n):
+            st = self.plant.step(st, v, omega, dt)
+            if trajectory is not None:
+                trajectory.append((st.x, st.y, st.theta, st.v, st.omega))
+        return ExecutionOutput(st, float(v), float(omega), "hold")
+
     def brake(self, state: UnicycleState, T: float) -> ExecutionOutput:
         """Decelerate toward rest over one period, within the acceleration limits.
 

@@ -418,7 +418,8 @@ class SharedControlNode:
                 points if self.guard.points_for_sequencer else None))
 
         # Guard and execution: predicted from the odometry's state; a brake is the zero twist.
-        g = self.guard.execute(state, s.u, points, brake=verdict.brake)
+        g = self.guard.execute(state, s.u, points, brake=verdict.brake,
+                               command=s.command)
         out, refused = g.out, g.refused
         fault = "+".join(f for f in (verdict.fault, "sequencer_fail" if seq_fail else "") if f)
 

@@ -115,7 +115,8 @@ class SafetyGuard:
         return scan.hit_points() if self.needs_points else None
 
     def execute(self, state: UnicycleState, u: np.ndarray, points: np.ndarray | None,
-                brake: bool = False) -> GuardOutput:
+                brake: bool = False, command: tuple[float, float] | None = None
+                ) -> GuardOutput:
         """Drive one period from ``state`` toward ``X(k) + u``, or brake.
 
         Parameters
@@ -128,6 +129,11 @@ class SafetyGuard:
             What :meth:`obstacle_points` gave for this step's scan.
         brake : bool
             The supervisor's verdict asks for a stop (a fault): brake whatever ``u`` is.
+        command : (float, float), optional
+            (v, omega) to hold over the period instead of a set point for the position
+            controller (the predictive sequencer's first command, whose motion ``u`` is):
+            the plant drives exactly what the sequencer checked. A speed limit near
+            obstacles that changes ``u`` hands the limited set point to the controller.
 
         Returns
         -------
@@ -135,15 +141,24 @@ class SafetyGuard:
         """
         pose = state.pose
         if self.params.speed_limit_near_obstacles is not None:
-            u = limit_increment(u, pose, points, self.params, self.T, speed=state.v,
-                                a_max=self.platform.a_max)
+            limited = limit_increment(u, pose, points, self.params, self.T, speed=state.v,
+                                      a_max=self.platform.a_max)
+            if command is not None and not np.array_equal(limited, u):
+                command = None
+            u = limited
         ex, T = self.execution, self.T
         if brake:
             return GuardOutput(u, ex.brake(state, T), True, False)
+
+        def drive(traj=None):
+            if command is not None:
+                return ex.hold(state, command[0], command[1], T, traj)
+            return ex.step(state, pose + u, T, traj)
+
         if self.protective is None:
-            return GuardOutput(u, ex.step(state, pose + u, T), False, False)
+            return GuardOutput(u, drive(), False, False)
         traj: list[tuple[float, float, float, float, float]] = []
-        out = ex.step(state, pose + u, T, traj)
+        out = drive(traj)
         every = SAMPLE_SUBSTEPS
         period = np.array([r[:3] for r in traj[every - 1::every]], dtype=float).reshape(-1, 3)
         path = np.concatenate([period, out.state.pose[None, :],

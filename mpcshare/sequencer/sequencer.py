@@ -65,6 +65,10 @@ class SequencerStep:
         Wall time of the whole step in [us] (prediction, solve, fallback).
     fallback : bool
         Whether U came from the projected Riccati fallback (or U = 0 on bad input).
+    command : (float, float) or None
+        (v, omega) for the execution layer to hold over the period, whose motion U is (the
+        predictive sequencer's); None (the paper's sequencers): U is a set point for the
+        position controller.
     """
 
     u: np.ndarray
@@ -72,6 +76,7 @@ class SequencerStep:
     status: str
     solve_us: float
     fallback: bool
+    command: tuple[float, float] | None = None
 
 
 def _backend_options(name: str, params: SequencerParams) -> dict:

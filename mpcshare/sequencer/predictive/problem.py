@@ -10,12 +10,16 @@ minimise
       + \tfrac12 \sum_{j=0}^{N-1} \|u(j) - u_h(j)\|^2_{R}
       + \tfrac12 \sum_{j=0}^{N-1} \|\Delta u(j) - \Delta u_h(j)\|^2_{S}
 
-subject to the unicycle along its exact arc (:func:`unicycle_step`), the platform's
+subject to the plant's motion (:func:`plant_rollout`: each (v(j), omega(j)) is the command
+held over the stage, reached from the one before within the acceleration limits as the
+execution layer's plant reaches it, substep by substep), the platform's
 limits |v| <= v_max, |omega| <= omega_max, |v(j) - v(j-1)| <= a_max dt,
 |omega(j) - omega(j-1)| <= alpha_max dt (with u(-1) = ``u0``), the terminal safe stop
 u(N-1) = 0 (the plan ends at rest, so the platform never commits to a motion it cannot stop
 from), and, at every stage j = 1..N, the rectangular footprint at X(j) kept ``margin`` off
-every perceived point (where it is closer already at X(0), no closer than it is).
+every perceived point (where it is closer already at X(0), no closer than it is: inside
+the margin the clearance of a point never decreases along the plan, so a platform that is
+already closer cannot creep in, step after step).
 
 The footprint constraint, per point p and stage j, is a separating face: with
 b = R(theta_j)^T (p - [x_j, y_j]) the point in the body frame, one of the rectangle's four
@@ -94,6 +98,66 @@ def rollout(x0: np.ndarray, u: np.ndarray, dt: float, substeps: int = 1) -> np.n
     out[1:, 1] += x0[1]
     out[:, 2] = th
     return out
+
+
+def ramp_mean(u, u_prev, step: float, sub: float):
+    """Mean over a stage of a velocity that goes from ``u_prev`` to the command ``u``.
+
+    The plant (:func:`mpcshare.execution.plant._advance`) moves its velocity toward the
+    command by at most ``sub`` per substep (``step`` = ``sub`` x substeps per stage, the
+    largest change in a stage); the mean over the stage's substeps of a change
+    Delta = u - u_prev within the limit is u - Delta (|Delta| - sub) / (2 step), exact when
+    |Delta| is a whole number of ``sub`` and within sub^2 / (8 step) otherwise. Works on
+    numpy arrays and CasADi symbols alike; |Delta| is smoothed to sqrt(Delta^2 + 1e-8) (a
+    change of < 1e-7 m/s) so that an exact Hessian has no kink at Delta = 0.
+    """
+    d = u - u_prev
+    return u - d * ((d * d + 1e-8) ** 0.5 - sub) / (2.0 * step)
+
+
+def plant_velocities(u0: np.ndarray, u: np.ndarray, substeps: int, step: np.ndarray
+                     ) -> np.ndarray:
+    """(N * substeps, 2) the plant's (v, omega) in each substep of plan u (N, 2) from u0.
+
+    Each substep takes the velocity at most ``step / substeps`` (per component) toward the
+    stage's command, as the execution layer's plant does; a plan within the rate limits
+    ends every stage at its command (one beyond them, where the plant got to).
+    """
+    u = np.asarray(u, dtype=float).reshape(-1, 2)
+    step = np.asarray(step, dtype=float)
+    prev = np.empty_like(u)
+    prev[0] = np.asarray(u0, dtype=float).reshape(2)
+    d = u - np.vstack([prev[:1], u[:-1]])
+    if np.any(np.abs(d) > step + 1e-12):  # beyond the rates: follow the plant along
+        at = prev[0].copy()
+        for j in range(u.shape[0]):
+            prev[j] = at
+            at = at + np.clip(u[j] - at, -step, step)
+        d = u - prev
+    else:
+        prev[1:] = u[:-1]
+    i = np.arange(1, substeps + 1, dtype=float)[None, :, None] * (step / substeps)
+    return (prev[:, None, :] + np.clip(d[:, None, :], -i, i)).reshape(-1, 2)
+
+
+def plant_rollout(x0: np.ndarray, u0: np.ndarray, u: np.ndarray, dt: float, substeps: int,
+                  step: np.ndarray, samples: int = 1) -> np.ndarray:
+    """Poses of plan u (N, 2) as the plant drives it: (N * samples + 1, 3), row 0 is x0.
+
+    The plant holds each stage's command for ``dt`` in ``substeps`` substeps of
+    ``dt / substeps``, its velocity reaching the command within the acceleration limits
+    (:func:`plant_velocities`), along the exact arc of each substep's velocity: the
+    execution layer's motion when it is given the command (``ExecutionLayer.hold``).
+    ``samples`` poses per stage are returned (the stage's end last).
+    """
+    vel = plant_velocities(u0, u, substeps, step)
+    poses = rollout(x0, vel, dt / substeps)
+    if samples == substeps:
+        return poses
+    n = np.asarray(u).reshape(-1, 2).shape[0]
+    at = np.rint(np.arange(1, samples + 1) * (substeps / samples)).astype(np.int64)
+    idx = (np.arange(n)[:, None] * substeps + at[None, :]).ravel()
+    return np.vstack([poses[:1], poses[idx]])
 
 
 def box_clearances(poses: np.ndarray, points: np.ndarray, half_length: float,
@@ -223,6 +287,11 @@ class PredictiveProblem:
         Clearances in [m].
     verify_substeps : int
         Poses per stage of the exact check.
+    plant_substeps : int
+        Substeps per stage of the plant that executes the plan (the execution layer's
+        ``controller.substeps``): the model's velocities reach each stage's command as the
+        plant's do (:func:`plant_rollout`), so the plan checked is the motion executed;
+        0: each command's arc from its stage's start (a plant without acceleration lag).
     """
 
     x0: np.ndarray
@@ -238,6 +307,7 @@ class PredictiveProblem:
     margin: float = 0.03
     verify_margin: float = 0.01
     verify_substeps: int = 2
+    plant_substeps: int = 10
     near: np.ndarray = field(init=False, repr=False)
     """(m, 2) the points within reach of the plan (the only ones that can matter)."""
     clear0: np.ndarray = field(init=False, repr=False)
@@ -293,8 +363,11 @@ class PredictiveProblem:
     # -- evaluation ------------------------------------------------------------------
 
     def rollout(self, u: np.ndarray, substeps: int = 1) -> np.ndarray:
-        """Poses X(0..N) of plan u (N, 2) (with ``substeps`` poses per stage)."""
-        return rollout(self.x0, u, self.dt, substeps)
+        """Poses X(0..N) of plan u (N, 2) as the plant drives it (``substeps`` per stage)."""
+        if self.plant_substeps == 0:  # the command's arc from each stage's start
+            return rollout(self.x0, u, self.dt, substeps)
+        return plant_rollout(self.x0, self.u0, u, self.dt, self.plant_substeps,
+                             self.rate_limits(), substeps)
 
     def cost(self, u: np.ndarray) -> float:
         """J of the module docstring for plan u (N, 2)."""
@@ -338,10 +411,12 @@ class PredictiveProblem:
     def verify(self, u: np.ndarray, tol: float = 1e-6) -> bool:
         """Whether plan u is safe: within the limits, at rest at its end, and clear.
 
-        Clear: along the whole plan (``verify_substeps`` poses per stage) every point within
-        reach keeps ``verify_margin`` from the footprint, or, one already closer at X(0),
-        no less than its clearance there (less 1 mm, the laser's noise on a standing
-        platform).
+        Clear: along the whole plan (``verify_substeps`` poses per stage, as the plant drives
+        it) every point within reach keeps ``verify_margin`` from the footprint, or, one
+        already closer at X(0), no less than its clearance there: inside the margin a plan
+        may hold its distance or move away, never come closer. (An allowance here, even
+        1 mm, is a ratchet: the next step measures from the closer pose and allows as much
+        again; it let a platform wedged in a 0.60 m door creep into the jamb.)
         """
         u = np.asarray(u, dtype=float).reshape(self.N, 2)
         if not np.isfinite(u).all() or self.violation(u) > tol:
@@ -359,7 +434,7 @@ class PredictiveProblem:
         if not keep.any():
             return True
         c = box_clearances(poses, near[keep], self.half_length, self.half_width).min(axis=0)
-        need = np.minimum(self.verify_margin, self.clear0[keep] - 1e-3)
+        need = np.minimum(self.verify_margin, self.clear0[keep] - 1e-9)
         return bool(np.all(c >= need))
 
     def braking_plan(self) -> np.ndarray:
@@ -448,7 +523,7 @@ class PredictiveProblem:
         # A row asks for the margin, or no more than X(0) has, or than the guess has where it
         # is closer but clear (a guess that is safe is then feasible: the SQP starts there).
         c_guess, _ = face_rows(guess_poses, pts, faces, self.half_length, self.half_width)
-        need = np.minimum(self.margin, box0[idx] - 1e-3)
+        need = np.minimum(self.margin, box0[idx])
         need = np.where(c_guess > 0.0, np.minimum(need, c_guess - 1e-4), need)
         lower[:] = np.where(have, need, -np.inf)
         return pts, faces, lower

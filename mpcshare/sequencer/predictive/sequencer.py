@@ -5,8 +5,8 @@ command (v_h, omega_h), the ANM's (its speed and direction) and the mediator's a
 
 1. the references over the horizon: the human's command held (:func:`command_profile`,
    reachable from the current velocities and ending at rest), its poses X_h(j), the ANM's
-   path X_c(j) (:func:`heading_profile`), and the mediated X_m(j) = (1 - alpha) X_h(j) +
-   alpha X_c(j) (eq. 1 along the horizon);
+   path X_c(j) (:func:`heading_profile`), both as the plant would drive them, and the
+   mediated X_m(j) = (1 - alpha) X_h(j) + alpha X_c(j) (eq. 1 along the horizon);
 2. the perceived points: the scan's returns within reach and those remembered after they
    left the laser's view (:class:`~mpcshare.safety.protective.ProtectiveField`'s memory);
 3. the problem (:class:`PredictiveProblem`), solved from a safe start: the cheaper of the
@@ -22,8 +22,15 @@ command (v_h, omega_h), the ANM's (its speed and direction) and the mediator's a
    the check against the current points), else the stop at the acceleration limits; each
    such step is counted in :attr:`PredictiveSequencer.fallbacks`. The output is never None nor NaN.
 
-U(k) is the pose increment of the plan's first stage along the exact arc; the position
-controller of the execution layer tracks it as it tracks the paper's U(k).
+The plan's model is the plant's motion (:func:`~mpcshare.sequencer.predictive.problem.
+plant_rollout`: each stage's command reached within the acceleration limits, substep by
+substep), and the execution layer is given the plan's first command (v(0), omega(0)) to
+hold over the period (:attr:`PredictiveStep.command`, ``ExecutionLayer.hold``), not a set
+point for its position controller: so the motion executed is the motion checked, to the
+last bit. (Through the position controller, the plant's lag behind a stage's step in
+velocity put the platform up to 4.5 mm beyond the checked pose each braking period.)
+U(k) is the arc of that command held over T, as U_h(k) is of the human's (both go through
+the same plant: U - U_h is the sequencer's correction, not the plant's lag).
 
 With alpha = 0 and nothing near, the human's command is feasible and costs 0: the plan is
 the human's command and U(k) = U_h(k) exactly (minimal intervention).
@@ -46,6 +53,7 @@ from mpcshare.sequencer.predictive.problem import (
     PredictiveProblem,
     command_profile,
     heading_profile,
+    plant_rollout,
     rollout,
 )
 from mpcshare.sequencer.predictive.solution import SOLVED, PredictiveSolution
@@ -65,7 +73,11 @@ class PredictiveStep:
     Attributes
     ----------
     u : array (3,)
-        U(k), the pose increment to apply in [m, m, rad] (the plan's first stage).
+        U(k), the arc of the plan's first command held over T in [m, m, rad] (the plant
+        drives it from the velocities it has: :attr:`x` [1] is where it gets to).
+    command : (float, float)
+        (v(0), omega(0)), the plan's first command in [m/s, rad/s]: what the execution
+        layer holds over the period.
     u_h : array (3,)
         U_h(k), the human's increment (the arc of their command).
     plan : array (N, 2)
@@ -87,6 +99,7 @@ class PredictiveStep:
     """
 
     u: np.ndarray
+    command: tuple[float, float]
     u_h: np.ndarray
     plan: np.ndarray
     x: np.ndarray
@@ -108,14 +121,21 @@ class PredictiveSequencer:
         Footprint and limits.
     T : float
         Control period in [s] (each stage is one period).
+    substeps : int
+        Substeps per period of the plant that executes the plan (the execution layer's
+        ``controller.substeps``): the plan's model drives as it does.
     """
 
-    def __init__(self, params: PredictiveParams, platform: PlatformParams, T: float) -> None:
+    def __init__(self, params: PredictiveParams, platform: PlatformParams, T: float,
+                 substeps: int = 10) -> None:
         self.params = params
         self.platform = platform
         self.T = float(T)
         self.N = int(params.horizon)
-        opts = {"max_iter": params.max_iter, "tol": params.tol}
+        self.substeps = int(substeps)
+        opts = {"max_iter": params.max_iter, "tol": params.tol,
+                "ramp": (platform.a_max * self.T, platform.alpha_max * self.T,
+                         self.substeps)}
         if params.solver == "sqp":
             opts["qp"] = params.qp
         self.solver = make_solver(params.solver, self.N, self.T, params.points_per_stage,
@@ -139,8 +159,13 @@ class PredictiveSequencer:
                    ) -> tuple[np.ndarray, np.ndarray]:
         """(u_h profile (N, 2), X_m(1..N) (N, 3)) of one step (see the module docstring)."""
         pl, N, T = self.platform, self.N, self.T
+        step = np.array([pl.a_max * T, pl.alpha_max * T])
+
+        def poses(u):  # as the plant would drive them (the plan's model)
+            return plant_rollout(pose, vel, u, T, self.substeps, step)[1:]
+
         u_h = command_profile(human, vel, N, T, pl)
-        x_ref = rollout(pose, u_h, T)[1:]
+        x_ref = poses(u_h)
         if alpha > 0.0 and anm is not None:
             speed, direction = anm
             if math.isfinite(direction):
@@ -148,7 +173,7 @@ class PredictiveSequencer:
                 u_c = heading_profile(pose, speed, direction, vel, N, T, pl, gain)
             else:  # blocked: the ANM stops
                 u_c = command_profile((0.0, 0.0), vel, N, T, pl)
-            x_c = rollout(pose, u_c, T)[1:]
+            x_c = poses(u_c)
             x_ref = (1.0 - alpha) * x_ref + alpha * x_c
         return u_h, x_ref
 
@@ -160,7 +185,8 @@ class PredictiveSequencer:
                                  x_ref, u_h, points, self.T, self.platform, q=p.q, r=p.r,
                                  smooth=p.smooth, margin=p.margin,
                                  verify_margin=p.verify_margin,
-                                 verify_substeps=p.verify_substeps)
+                                 verify_substeps=p.verify_substeps,
+                                 plant_substeps=self.substeps)
 
     def _shifted(self) -> np.ndarray | None:
         if self.plan is None:
@@ -275,12 +301,16 @@ class PredictiveSequencer:
         self.plan = plan
         self.statuses[status] = self.statuses.get(status, 0) + 1
         th = float(pose[2])
-        u = np.array(arc_displacement(th, float(plan[0, 0]), float(plan[0, 1]), self.T))
         hv = human if np.isfinite(human).all() else np.zeros(2)
         u_h = np.array(arc_displacement(th, float(hv[0]), float(hv[1]), self.T))
-        x = rollout(pose, plan, self.T)
+        u = np.array(arc_displacement(th, float(plan[0, 0]), float(plan[0, 1]), self.T))
+        if pr is not None:
+            x = pr.rollout(plan)
+        else:  # bad input: the stop from rest
+            x = rollout(pose, plan, self.T)
         x_ref = pr.x_ref if pr is not None else x[1:]
-        out = PredictiveStep(u, u_h, plan, x, x_ref, status, fallback,
+        out = PredictiveStep(u, (float(plan[0, 0]), float(plan[0, 1])), u_h, plan, x, x_ref,
+                             status, fallback,
                              (time.perf_counter() - t0) * 1e6, int(iters))
         self.last = out
         return out

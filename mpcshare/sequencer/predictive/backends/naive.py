@@ -17,7 +17,7 @@ from mpcshare.sequencer.predictive.backends.base import (
     casadi_step,
     face_data,
 )
-from mpcshare.sequencer.predictive.problem import PredictiveProblem
+from mpcshare.sequencer.predictive.problem import PredictiveProblem, ramp_mean
 from mpcshare.sequencer.predictive.solution import SOLVED, PredictiveSolution
 
 
@@ -26,8 +26,9 @@ class NaiveOptiSolver(PredictiveSolver):
 
     name = "naive"
 
-    def __init__(self, N: int, dt: float, K: int, **_options) -> None:
+    def __init__(self, N: int, dt: float, K: int, ramp=None, **_options) -> None:
         self.N, self.dt, self.K = int(N), float(dt), int(K)
+        self.ramp = ramp
 
     def solve(self, pr: PredictiveProblem, guess: np.ndarray) -> PredictiveSolution:
         """Declare the problem in Opti and solve it with IPOPT."""
@@ -46,7 +47,12 @@ class NaiveOptiSolver(PredictiveSolver):
         lo, hi = pr.bounds()
         rate = pr.rate_limits()
         for j in range(N):
-            x = casadi_step(x, U[0, j], U[1, j], dt)
+            v, w = U[0, j], U[1, j]
+            if self.ramp is not None:  # the plant's mean velocities over the stage
+                sv, sw, n = self.ramp
+                v = ramp_mean(v, prev[0], sv, sv / n)
+                w = ramp_mean(w, prev[1], sw, sw / n)
+            x = casadi_step(x, v, w, dt)
             e = x - ca.DM(pr.x_ref[j])
             d = U[:, j] - ca.DM(pr.u_ref[j])
             dd = d - prev_d

@@ -23,7 +23,7 @@ from mpcshare.sequencer.predictive.problem import PredictiveProblem
 from mpcshare.sequencer.predictive.solution import SOLVED, PredictiveSolution
 
 
-def build_nlp(N: int, dt: float, K: int):
+def build_nlp(N: int, dt: float, K: int, ramp=None):
     """(nlp dict, parameter layout) of the predictive problem in CasADi symbols."""
     u = ca.SX.sym("u", 2, N)
     x0 = ca.SX.sym("x0", 3)
@@ -34,7 +34,7 @@ def build_nlp(N: int, dt: float, K: int):
     P = ca.SX.sym("p", 2, N * K)
     F = ca.SX.sym("n", 2, N * K)
     E = ca.SX.sym("h", N * K)
-    X = casadi_rollout(u, x0, N, dt)
+    X = casadi_rollout(u, x0, N, dt, u0, ramp)
     d = u - ur
     J = 0
     prev_d = ca.DM.zeros(2)
@@ -89,13 +89,15 @@ class NlpSolver(PredictiveSolver):
         Its iteration cap.
     tol : float
         Its tolerance.
+    ramp : (float, float, int), optional
+        The plant's acceleration ramp in the model (:func:`~.base.casadi_rollout`).
     """
 
     def __init__(self, N: int, dt: float, K: int, plugin: str = "ipopt", max_iter: int = 50,
-                 tol: float = 1e-6) -> None:
+                 tol: float = 1e-6, ramp: tuple[float, float, int] | None = None) -> None:
         self.N, self.dt, self.K = int(N), float(dt), int(K)
         self.name = plugin
-        nlp = build_nlp(self.N, self.dt, self.K)
+        nlp = build_nlp(self.N, self.dt, self.K, ramp)
         if plugin == "ipopt":
             opts = {"ipopt": {"print_level": 0, "max_iter": max(int(max_iter), 50),
                               "tol": 1e-6, "warm_start_init_point": "yes", "sb": "yes",

@@ -52,13 +52,24 @@ class SqpSolver(PredictiveSolver):
     reselect : bool
         Re-choose the points and faces at every iterate (default); False holds those of
         the guess, the NLP that :mod:`.nlp` solves (to compare the two).
+    ramp : (float, float, int), optional
+        (a_max dt, alpha_max dt, plant substeps): the model's stages as the plant drives
+        them (:func:`~.base.casadi_rollout`); None: the command's arc from the stage start.
+    plant_poses : bool
+        Take the poses (residuals and face values) from the problem's exact plant rollout
+        (:meth:`PredictiveProblem.rollout`, the default: the check's and the execution's
+        motion, and the human's command exactly optimal with nothing near), the Jacobian
+        from the CasADi model; False: both from the model (the NLP :mod:`.nlp` solves).
     """
 
     name = "sqp"
 
     def __init__(self, N: int, dt: float, K: int, qp: str = "daqp", max_iter: int = 3,
-                 tol: float = 1e-3, reselect: bool = True) -> None:
+                 tol: float = 1e-3, reselect: bool = True,
+                 ramp: tuple[float, float, int] | None = None,
+                 plant_poses: bool = True) -> None:
         self.reselect = bool(reselect)
+        self.plant_poses = bool(plant_poses)
         self.N, self.dt, self.K = int(N), float(dt), int(K)
         self.qp = qp
         self.max_iter = int(max_iter)
@@ -66,16 +77,19 @@ class SqpSolver(PredictiveSolver):
         self.name = f"sqp+{qp}"
         u = ca.SX.sym("u", 2, N)
         x0 = ca.SX.sym("x0", 3)
-        X = ca.vec(casadi_rollout(u, x0, N, dt))
+        u0 = ca.SX.sym("u0", 2)
+        X = ca.vec(casadi_rollout(u, x0, N, dt, u0, ramp))
         uv = ca.vec(u)
-        self._f = ca.Function("rollout_jacobian", [uv, x0], [X, ca.densify(ca.jacobian(X, uv))])
+        self._f = ca.Function("rollout_jacobian", [uv, x0, u0],
+                              [X, ca.densify(ca.jacobian(X, uv))])
         # Called through its buffer on numpy arrays in place (no DM conversion per call).
         self._u = np.zeros(2 * N)
         self._x0 = np.zeros(3)
+        self._u0 = np.zeros(2)
         self._X = np.zeros(3 * N)
         self._J = np.zeros(6 * N * N)
         buf, self._eval = self._f.buffer()
-        for i, a in enumerate((self._u, self._x0)):
+        for i, a in enumerate((self._u, self._x0, self._u0)):
             buf.set_arg(i, memoryview(a))
         for i, a in enumerate((self._X, self._J)):
             buf.set_res(i, memoryview(a))
@@ -94,10 +108,12 @@ class SqpSolver(PredictiveSolver):
         elif qp != "daqp":
             raise ValueError(f"qp: unknown {qp!r} (daqp, osqp)")
 
-    def _linearise(self, u: np.ndarray, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _linearise(self, u: np.ndarray, x0: np.ndarray, u0: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
         """X(1..N) (N, 3) and dX/du (3N, 2N) at u (CasADi's function, through its buffer)."""
         self._u[:] = u.ravel()
         self._x0[:] = x0
+        self._u0[:] = u0
         self._eval()
         N = self.N
         return self._X.reshape(N, 3).copy(), self._J.reshape(3 * N, 2 * N, order="F")
@@ -148,7 +164,12 @@ class SqpSolver(PredictiveSolver):
         status, iters = "max_iter", 0
         for it in range(1, self.max_iter + 1):
             iters = it
-            X, J = self._linearise(u, pr.x0)
+            X, J = self._linearise(u, pr.x0, pr.u0)
+            if self.plant_poses:
+                # the poses as the plant drives them (the model, of the ramp's mean
+                # velocities, is within 1 mm of them over 25 stages): the human's command
+                # stays exactly optimal, and the face values are the check's
+                X = guess_X
             # faces chosen at the iterate; their values and gradients through dX/du
             if self.reselect or it == 1:
                 pts, faces, lower = pr.select_points(guess_X, K)
