@@ -7,6 +7,9 @@ Rows (``{"name", "backend", "M", "constrained", "median_us", "p99_us"}``, M = N)
     the safe start, exact check, fallback), replaying in order the inputs of a
     paper-obstacles collaborative run of the predictive scheme (so that warm starts see
     what they see in the loop). One row per horizon N and per CasADi path.
+``predictive step on random fields ...``
+    The same, replaying the inputs of collaborative runs on a few seeded random obstacle
+    fields (:data:`FIELDS`), where many more laser points are within reach.
 ``predictive naive ...``
     The same steps' problems through ``casadi.Opti`` + IPOPT declared anew per call, as a
     new user would write it (a few calls: it takes about a second each).
@@ -31,13 +34,22 @@ from mpcshare.bench import format_table, row
 HORIZONS = (15, 25, 40)
 
 
-def recorded_inputs(n_max: int = 400) -> tuple[Any, list[dict[str, Any]]]:
-    """(scenario, the predictive sequencer's inputs at each step of a paper-obstacles run)."""
+#: The random fields whose inputs the ``predictive step on random fields`` row replays:
+#: (seed, scenes) of :func:`mpcshare.world.generate.generate_scenes`, route-following driver.
+FIELDS = (14, 4)
+
+
+def recorded_inputs(n_max: int = 400, sc=None) -> tuple[Any, list[dict[str, Any]]]:
+    """(scenario, the predictive sequencer's inputs at each step of a collaborative run).
+
+    Of paper-obstacles, or of the scenario ``sc`` (its scheme set to predictive).
+    """
     from mpcshare.loop import Loop
     from mpcshare.scenario import load_scenario
 
-    sc = load_scenario("paper-obstacles", ["scheme=predictive"])
-    loop = Loop(sc, "collaborative", 0)
+    if sc is None:
+        sc = load_scenario("paper-obstacles", ["scheme=predictive"])
+    loop = Loop(sc, "collaborative", 0, predictive=True)
     seq = loop.predictive.sequencer
     calls: list[dict[str, Any]] = []
     orig = seq.step
@@ -52,6 +64,30 @@ def recorded_inputs(n_max: int = 400) -> tuple[Any, list[dict[str, Any]]]:
     seq.step = spy
     loop.run(stop=lambda done: len(calls) >= n_max)
     return sc, calls
+
+
+def field_inputs(n_max: int = 300) -> tuple[Any, list[list[dict[str, Any]]], float]:
+    """(a field's scenario, each field's recorded inputs, mean points within reach a step).
+
+    The seeded random fields of :data:`FIELDS` (boxes and discs round the person's route,
+    :mod:`mpcshare.world.generate`): many laser points near the platform at once.
+    """
+    from mpcshare.sequencer.predictive.sequencer import PredictiveSequencer
+    from mpcshare.world.generate import FieldParams, generate_scenes
+
+    seed, n = FIELDS
+    runs = []
+    near = []
+    sc0 = None
+    for sc in generate_scenes("field", n, seed, FieldParams(driver="route")):
+        sc0 = sc0 or sc
+        _, calls = recorded_inputs(n_max, sc)
+        runs.append(calls)
+        seq = PredictiveSequencer(sc.predictive, sc.platform, sc.sim.T)
+        for c in calls[::10]:
+            near.append(seq.problem(c["pose"], c["vel"], c["human"], c["anm"], c["alpha"],
+                                    c["points"]).near.shape[0])
+    return sc0, runs, float(np.mean(near)) if near else 0.0
 
 
 def _sequencer(sc, **changes):
@@ -89,6 +125,21 @@ def run(quick: bool) -> list[dict[str, Any]]:
         rows.append(row(f"predictive step: N={N} ({N * sc.sim.T:.1f} s), K={K} points/stage, "
                         f"sqp+daqp, {fb} fallbacks", float(np.median(ts)),
                         float(np.percentile(ts, 99)), backend="sqp+daqp", M=N, constrained=True))
+    # the same step on inputs with many points near: a few seeded random fields
+    fsc, runs, near = field_inputs(120 if quick else 300)
+    seq = _sequencer(fsc)
+    ts_all, fb_all = [], 0
+    for calls_f in runs:
+        _replay_times(seq, calls_f[:10])  # warm-up
+        ts, fb = _replay_times(seq, calls_f, 1 if quick else 3)
+        ts_all.append(ts)
+        fb_all += fb
+    ts = np.concatenate(ts_all)
+    rows.append(row(f"predictive step on random fields: N={N0}, K={K}, sqp+daqp, "
+                    f"{len(runs)} fields (seed {FIELDS[0]}), {sum(map(len, runs))} steps, "
+                    f"{near:.0f} points within reach on average, {fb_all} fallbacks",
+                    float(np.median(ts)), float(np.percentile(ts, 99)), backend="sqp+daqp",
+                    M=N0, constrained=True))
     sub = calls[::8] if not quick else calls[::30]
     for label, changes in (("sqp+osqp", {"qp": "osqp"}), ("ipopt (nlpsol, built once)",
                                                           {"solver": "ipopt"}),

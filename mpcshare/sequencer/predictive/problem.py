@@ -151,10 +151,14 @@ def plant_rollout(x0: np.ndarray, u0: np.ndarray, u: np.ndarray, dt: float, subs
     ``samples`` poses per stage are returned (the stage's end last).
     """
     vel = plant_velocities(u0, u, substeps, step)
-    poses = rollout(x0, vel, dt / substeps)
+    return sample_stages(rollout(x0, vel, dt / substeps), substeps, samples)
+
+
+def sample_stages(poses: np.ndarray, substeps: int, samples: int) -> np.ndarray:
+    """Of every substep's pose (N * substeps + 1, 3), ``samples`` per stage and row 0."""
     if samples == substeps:
         return poses
-    n = np.asarray(u).reshape(-1, 2).shape[0]
+    n = (poses.shape[0] - 1) // substeps
     at = np.rint(np.arange(1, samples + 1) * (substeps / samples)).astype(np.int64)
     idx = (np.arange(n)[:, None] * substeps + at[None, :]).ravel()
     return np.vstack([poses[:1], poses[idx]])
@@ -314,6 +318,8 @@ class PredictiveProblem:
     """(m,) each near point's exact clearance to the footprint at X(0) in [m]."""
     box0: np.ndarray = field(init=False, repr=False)
     """(m,) each near point's largest face value at X(0) in [m] (<= ``clear0`` outside)."""
+    _memo: dict = field(init=False, repr=False)
+    _step: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         s = object.__setattr__
@@ -344,6 +350,8 @@ class PredictiveProblem:
           if near.shape[0] else np.zeros(0))
         s(self, "box0", face_values(self.x0[None, :], near, hl, hw)[0].max(axis=1)
           if near.shape[0] else np.zeros(0))
+        s(self, "_memo", {})
+        s(self, "_step", self.rate_limits())
 
     @property
     def N(self) -> int:
@@ -366,8 +374,21 @@ class PredictiveProblem:
         """Poses X(0..N) of plan u (N, 2) as the plant drives it (``substeps`` per stage)."""
         if self.plant_substeps == 0:  # the command's arc from each stage's start
             return rollout(self.x0, u, self.dt, substeps)
-        return plant_rollout(self.x0, self.u0, u, self.dt, self.plant_substeps,
-                             self.rate_limits(), substeps)
+        # A step asks for the same plan's motion several times (its cost, its check, the
+        # solver's iterate): every substep's poses are kept for the last few plans.
+        u = np.ascontiguousarray(u, dtype=float).reshape(self.N, 2)
+        key = u.tobytes()
+        memo = self._memo
+        poses = memo.get(key)
+        if poses is None:
+            n = self.plant_substeps
+            poses = rollout(self.x0, plant_velocities(self.u0, u, n, self._step),
+                            self.dt / n)
+            if len(memo) >= 8:
+                memo.pop(next(iter(memo)))
+            memo[key] = poses
+        out = sample_stages(poses, self.plant_substeps, substeps)
+        return out.copy() if out is poses else out
 
     def cost(self, u: np.ndarray) -> float:
         """J of the module docstring for plan u (N, 2)."""
