@@ -48,6 +48,13 @@ class PredictiveParams:
         SQP iterations per step (each one QP); 1 is a real-time iteration.
     tol : float
         Step size |du|_inf below which the SQP stops, in [m/s] / [rad/s].
+    trust : (float, float) or None
+        Largest change of each stage's (v, omega) in one SQP iteration, in [m/s, rad/s]
+        (``sqp`` only): the step stays where the footprint rows' linearisation holds. A
+        real-time iteration from the stop toward a turn past a box (a rotation of 0.3 rad
+        over the horizon swings a corner 13 cm) otherwise left the linearised rows 13 mm
+        off the exact check: the plan failed it step after step and the platform stood
+        (14 of 200 runs of the look-ahead envelope). None: no trust region.
     recover_iter : int
         Further solves (each ``max_iter`` QPs) from a solved plan that failed the exact
         check and could not be cut back to a safe one, before the step falls back.
@@ -123,6 +130,7 @@ class PredictiveParams:
     points_per_stage: Annotated[int, Field(ge=4, le=64)] = 8
     max_iter: Annotated[int, Field(ge=1, le=50)] = 1
     tol: Pos = 1e-3
+    trust: tuple[Pos, Pos] | None = (0.05, 0.2)
     recover_iter: Annotated[int, Field(ge=0, le=20)] = 3
     deadline: NonNeg = 0.0
     solver: Literal["sqp", "ipopt", "sqpmethod"] = "sqp"

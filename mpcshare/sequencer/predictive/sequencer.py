@@ -138,6 +138,7 @@ class PredictiveSequencer:
                          self.substeps)}
         if params.solver == "sqp":
             opts["qp"] = params.qp
+            opts["trust"] = params.trust
         self.solver = make_solver(params.solver, self.N, self.T, params.points_per_stage,
                                   **opts)
         hl, hw = 0.5 * platform.length, 0.5 * platform.width

@@ -60,6 +60,9 @@ class SqpSolver(PredictiveSolver):
         (:meth:`PredictiveProblem.rollout`, the default: the check's and the execution's
         motion, and the human's command exactly optimal with nothing near), the Jacobian
         from the CasADi model; False: both from the model (the NLP :mod:`.nlp` solves).
+    trust : (float, float), optional
+        Largest change of each (v(j), omega(j)) in one iteration in [m/s, rad/s] (a box
+        trust region on the QP's step); None: only the problem's bounds.
     """
 
     name = "sqp"
@@ -67,7 +70,9 @@ class SqpSolver(PredictiveSolver):
     def __init__(self, N: int, dt: float, K: int, qp: str = "daqp", max_iter: int = 3,
                  tol: float = 1e-3, reselect: bool = True,
                  ramp: tuple[float, float, int] | None = None,
-                 plant_poses: bool = True) -> None:
+                 plant_poses: bool = True, trust: tuple[float, float] | None = None) -> None:
+        self.trust = trust
+        self._trust = None if trust is None else np.tile(np.asarray(trust, dtype=float), N)
         self.reselect = bool(reselect)
         self.plant_poses = bool(plant_poses)
         self.N, self.dt, self.K = int(N), float(dt), int(K)
@@ -190,7 +195,11 @@ class SqpSolver(PredictiveSolver):
             np.subtract(-rate, Du, out=lo[:n])
             np.subtract(rate, Du, out=hi[:n])
             lo[n:] = np.where(used, low - c, -_INF)
-            d, ok, st = self._qp(H, g, lo_u - uf, hi_u - uf, A, lo, hi)
+            lb, ub = lo_u - uf, hi_u - uf
+            if self.trust is not None:  # the step kept where the linearisation holds
+                np.maximum(lb, -self._trust, out=lb)
+                np.minimum(ub, self._trust, out=ub)
+            d, ok, st = self._qp(H, g, lb, ub, A, lo, hi)
             if not ok or d is None or not np.isfinite(d).all():
                 status = "qp_infeasible" if st in ("daqp_-1", "osqp_primal infeasible") else st
                 break
