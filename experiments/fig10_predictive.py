@@ -63,15 +63,17 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
                         "at most a quarter of the paper scheme's",
                "measured": f"{tv[(s1, 'predictive')]:.2f} vs {tv[(s1, 'paper')]:.2f}",
                "holds": bool(tv[(s1, "predictive")] <= 0.25 * tv[(s1, "paper")])}]
+    ends = [f"{r['scheme']}: {r['termination']}" for r in rows if r["scene"] != s1]
+    unseen = [r["scheme"] for r in rows if r["scene"] != s1
+              and r["termination"].startswith("collision (human_")]
+    why = (f" The {' and '.join(unseen)} run ends on an obstacle that the person sees and the "
+           "laser does not (`human_*`, below the scan plane): the generator's straight driver "
+           "does not react to what they see, and a scheme that keeps the footprint off what "
+           "its laser sees cannot keep it off what it does not." if unseen else "")
     return {"title": "Fig. 10 — the predictive scheme beside the paper's",
             "figures": ["fig10_predictive.png"],
             "text": "Top: trajectories of both schemes (collaborative), the predictive run's "
                     f"plans every {PLAN_EVERY} steps (path, footprints, and the footprint "
-                    "where each plan ends at rest). Bottom: alpha against x. In the field both "
-                    "schemes end on `human_circle2`, a low cylinder that the person sees and "
-                    "the laser does not: the generator's straight driver does not react to "
-                    "what they see, and the ANM, leading round the laser-only cylinder ahead, "
-                    "steers toward it; the predictive scheme keeps the footprint off what its "
-                    "laser sees, not off what it cannot.\n\n"
-                    + dict_table(rows),
+                    "where each plan ends at rest). Bottom: alpha against x. In the field: "
+                    + "; ".join(ends) + "." + why + "\n\n" + dict_table(rows),
             "claims": claims}

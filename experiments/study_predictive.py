@@ -42,7 +42,7 @@ DOOR_SET = ("human.tremor_amplitude=0.08", "human.lapse_rate=0.2", "human.lapse_
 WIDTHS = (0.60, 0.65, 0.70, 0.80, 1.00)
 OFFSETS = (0.0, 0.15, 0.30)
 ONSETS_FULL = (3.0, 12.0)
-SIZES = {"full": {"seeds": 50, "mc": 60, "door_seeds": 2, "fault_seeds": 1},
+SIZES = {"full": {"seeds": 50, "mc": 60, "door_seeds": 7, "fault_seeds": 1},
          "quick": {"seeds": 2, "mc": 2, "door_seeds": 1, "fault_seeds": 1}}
 
 
