@@ -30,6 +30,23 @@ from mpcshare.sequencer.predictive.problem import PredictiveProblem, face_rows
 from mpcshare.sequencer.predictive.solution import SOLVED, PredictiveSolution
 
 _INF = 1e30
+#: OpenBLAS runs a product m x k x n above 4 x 65536 multiply-adds on all its threads; on a
+#: loaded 2-core machine those threads wait on each other: J^T Q J at N = 40 (80 x 120 x 80)
+#: took 33 ms instead of 0.2 ms (load 8). Products above this are summed in row blocks below
+#: it, each single-threaded (the same value, to rounding).
+_GEMM_SERIAL = 4 * 65536
+
+
+def _gram(JQ: np.ndarray, J: np.ndarray) -> np.ndarray:
+    """JQ @ J (JQ = J^T Q), in row blocks of J small enough for one BLAS thread each."""
+    n, m = JQ.shape
+    if n * m * J.shape[1] <= _GEMM_SERIAL:
+        return JQ @ J
+    rows = max(1, _GEMM_SERIAL // (n * J.shape[1]))
+    out = JQ[:, :rows] @ J[:rows]
+    for i in range(rows, m, rows):
+        out += JQ[:, i:i + rows] @ J[i:i + rows]
+    return out
 
 
 class SqpSolver(PredictiveSolver):
@@ -155,7 +172,7 @@ class SqpSolver(PredictiveSolver):
         r = np.tile(np.asarray(pr.r, dtype=float), N)
         s = np.tile(np.asarray(pr.smooth, dtype=float), N)
         Ds = self._Ds
-        H0 = np.diag(r) + (Ds.T * s) @ Ds
+        H0 = np.diag(r) + _gram(Ds.T * s, Ds)
         lo_u, hi_u = pr.bounds()
         lo_u, hi_u = lo_u.ravel(), hi_u.ravel()
         rate = np.tile(pr.rate_limits(), N)
@@ -184,7 +201,7 @@ class SqpSolver(PredictiveSolver):
             e = (X - pr.x_ref).ravel()
             uf = u.ravel()
             JQ = J.T * q
-            H = JQ @ J + H0
+            H = _gram(JQ, J) + H0
             du = uf - ur
             g = JQ @ e + r * du + Ds.T @ (s * (Ds @ du))
             low = lower.ravel()
