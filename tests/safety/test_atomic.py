@@ -48,11 +48,31 @@ def check_outputs(out: Path) -> dict | None:
     return s
 
 
+# Start `python -m mpcshare` as a terminal would: SIGINT at its default and unblocked. A
+# child inherits an ignored signal, and a non-interactive shell ignores SIGINT in what it
+# starts with `&` (POSIX), so `(make test &)` gave every child SIG_IGN: Python then installs
+# no KeyboardInterrupt handler and the SIGINT did nothing (exit 0 once the run ended, or no
+# exit within 60 s). The exec keeps the pid.
+_AS_FROM_A_SHELL = ("import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); "
+                    "signal.pthread_sigmask(signal.SIG_UNBLOCK, [signal.SIGINT]); "
+                    "os.execv(sys.executable, [sys.executable, '-m', 'mpcshare', *sys.argv[1:]])")
+
+
 def _spawn(out: Path, extra: list[str]) -> subprocess.Popen:
     return subprocess.Popen(
-        [sys.executable, "-m", "mpcshare", "run", "paper-obstacles", *extra, "--out", str(out)],
+        [sys.executable, "-c", _AS_FROM_A_SHELL, "run", "paper-obstacles", *extra,
+         "--out", str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
+
+
+def _signal_state(p: subprocess.Popen) -> list[str]:
+    """The child's State and Sig* lines of /proc (SigCgt bit 2: Python's SIGINT handler)."""
+    try:
+        status = Path(f"/proc/{p.pid}/status").read_text().splitlines()
+    except OSError:
+        return ["(ended)"]
+    return [ln for ln in status if ln.startswith(("State", "Sig"))]
 
 
 def _children_cpu_s() -> float:
@@ -81,7 +101,7 @@ def test_interrupted_run_leaves_nothing_or_a_whole_output(tmp_path, sig):
     fresh, reused = tmp_path / "fresh", tmp_path / "reused"
     # A complete earlier run in `reused` (a subprocess, its CPU time measured: start-up is
     # what the interrupt below must come after, so that it lands in the loop, not in the
-    # imports, where a library's bare `except:` may swallow a KeyboardInterrupt).
+    # imports).
     cpu0 = _children_cpu_s()
     p = _spawn(reused, SHORT)
     p.communicate(timeout=120)
@@ -90,25 +110,24 @@ def test_interrupted_run_leaves_nothing_or_a_whole_output(tmp_path, sig):
     before = {p.name: p.read_bytes() for p in reused.iterdir()}
     procs = [_spawn(fresh, LONG), _spawn(reused, LONG)]
     for p in procs:
-        # CPU, not wall time: on a loaded machine a wall-clock wait once sent the SIGINT
-        # into the start-up (exit 0 and nothing on stderr, the interrupt lost).
+        # CPU, not wall time: the same point of the child's work on any load.
         _wait_for_cpu(p, 2 * startup + 0.2)
+    states = []
     for p in procs:
         assert p.poll() is None, "the run ended before it was interrupted: make it longer"
+        states.append(_signal_state(p))  # how it stood towards the signal, for a failure
         p.send_signal(sig)
-    for p in procs:
+    for p, state in zip(procs, states, strict=True):
         try:
             _, err = p.communicate(timeout=60)
-        except subprocess.TimeoutExpired:  # say how the child stood towards the signal
-            status = Path(f"/proc/{p.pid}/status").read_text().splitlines()
+        except subprocess.TimeoutExpired:
             p.kill()
-            raise AssertionError([ln for ln in status if ln.startswith(("State", "Sig"))]) \
-                from None
+            raise AssertionError(f"no exit 60 s after the signal; before it: {state}") from None
         if sig == signal.SIGINT:
             # 130, or death by SIGINT: when the interrupt lands in main()'s lazy imports,
             # CPython kills itself with SIGINT at exit although main() caught it (strace:
             # one SIGINT in, "error: interrupted" written, then kill(self, SIGINT)).
-            assert p.returncode in (130, -signal.SIGINT), (p.returncode, err)
+            assert p.returncode in (130, -signal.SIGINT), (p.returncode, err, state)
             assert err == "error: interrupted\n", err
         else:
             assert p.returncode == -signal.SIGKILL
