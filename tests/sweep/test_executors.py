@@ -31,10 +31,14 @@ def test_serial_process_pool_and_dask_give_identical_rows(
     assert len(serial) == small_spec_trials
     for name in ("pool", "dask"):
         assert_same_rows(serial, stores[name])
-    # Each ran where it says: one process serially, two worker processes otherwise.
-    assert len({r["worker"] for r in serial.values()}) == 1
-    assert len({r["worker"] for r in stores["pool"].values()}) == 2
-    assert len({r["worker"] for r in stores["dask"].values()}) == 2
+    # Each ran where it says: in this process serially, in worker processes otherwise (at
+    # most the two asked for; how many of them got a trial is the scheduler's business: on
+    # a busy machine one worker can take every trial before the other has started).
+    here = {r["worker"] for r in serial.values()}
+    assert len(here) == 1
+    for name in ("pool", "dask"):
+        workers = {r["worker"] for r in stores[name].values()}
+        assert 1 <= len(workers) <= 2 and not workers & here, (name, workers)
 
 
 def test_rows_hold_the_trial_the_summary_and_the_provenance(tmp_path, small_spec):
