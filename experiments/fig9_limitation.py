@@ -29,6 +29,7 @@ from mpcshare.analysis import outcome_rate, wilson_interval
 from mpcshare.markdown import dict_table
 from mpcshare.runner import describe, simulate
 from mpcshare.scenario import read_toml
+from mpcshare.schemes import get_scheme
 from mpcshare.sweep import Sweep, Trial, spec_from_dict
 from mpcshare.sweep.scenes import run_sweeps
 from mpcshare.sweep.study import by_trial
@@ -37,10 +38,10 @@ SCENARIO = "paper-limitation"
 
 #: The paper's scheme: the scenario file's own settings (VFH, mu_h = 0, Riccati M = 1).
 PAPER: tuple[str, ...] = ()
-#: Ours: VFH+ with the human-direction term, the human's direction read from the stick.
-#: mu_human = 5 weighs the person's stick as much as VFH+'s target (mu1 = 5).
-FIX: tuple[str, ...] = ("anm.vfh.method=vfh+", "anm.vfh.mu_human=5",
-                        "anm.human_direction=stick")
+#: Ours: VFH+ with the human-direction term, the human's direction read from the stick
+#: (mu_human = 5 weighs the person's stick as much as VFH+'s target, mu1 = 5): the scheme
+#: ``paper-stick`` of :mod:`mpcshare.schemes`, its one definition.
+FIX: tuple[str, ...] = get_scheme("paper-stick").settings
 #: The sequencer's clearance constraints: a QP backend, centre kept 0.3 m from laser points
 #: (at most the 0.325 m half-width of the paper's doorway, or the doorway cannot be passed).
 CLEARANCE: tuple[str, ...] = ("sequencer.backend=osqp", "sequencer.clearance=0.3")

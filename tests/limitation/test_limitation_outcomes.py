@@ -1,7 +1,7 @@
 """Sec. 2.4's limitation on the built-in scenario ``paper-limitation``, from the simulation.
 
 The paper's scheme (the file's own settings: VFH, mu_h = 0, Riccati M = 1) steers left round
-the box C into the ditch H; ours (``FIX`` of experiments/fig9_limitation.py: VFH+ with
+the box C into the ditch H; ours (the scheme ``paper-stick``, fig. 9's ``FIX``: VFH+ with
 mu_human on the stick's direction) goes round the right and reaches E; the fix's settings
 keep the paper's outcomes on paper-obstacles and paper-doorway.
 """
@@ -17,10 +17,11 @@ from mpcshare.analysis import Z95, wilson_interval
 from mpcshare.cli.figures import load_experiment
 from mpcshare.runner import simulate
 from mpcshare.scenario import load_scenario
+from mpcshare.schemes import get_scheme
 from mpcshare.world.obstacles import Hole, Polygon
 
 FIG9 = load_experiment(Path(__file__).resolve().parents[2] / "experiments" / "fig9_limitation.py")
-FIX = list(FIG9.FIX)
+FIX = list(get_scheme("paper-stick").settings)  # fig. 9's FIX is this scheme
 SC = "paper-limitation"
 
 
