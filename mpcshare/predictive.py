@@ -35,8 +35,10 @@ class PredictiveLayer:
         self.platform = sc.platform
         self.v_nominal = sc.anm.v_nominal
         self.last_mediator = None
-        #: The applied plan's poses X(0..N) of every step, (N + 1, 3) each (for figures).
+        #: The applied plan's poses X(0..N) of every step, (N + 1, 3) each (for figures),
+        #: kept while :attr:`keep_plans` (a node that runs for hours turns it off).
         self.plans: list = []
+        self.keep_plans = True
 
     def reset(self) -> None:
         """Forget alpha, the plan and the memory."""
@@ -66,7 +68,8 @@ class PredictiveLayer:
             back = theta_c if math.isfinite(theta_c) else float(pose[2])
             anm = (-min(speed, self.escape_speed), back)
         ps = self.sequencer.step(pose, vel, human, anm, med.alpha, scan=scan, fail=fail)
-        self.plans.append(ps.x)
+        if self.keep_plans:
+            self.plans.append(ps.x)
         # the mediated increment: the reference's first stage, X_m(1) - X(0)
         d = replace(d, alpha=med.alpha, phase=med.phase, p_h=med.p_h, p_c=med.p_c,
                     d_h=med.d_h, d_c=med.d_c, u_m=ps.x_ref[0] - pose)

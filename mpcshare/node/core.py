@@ -161,6 +161,8 @@ class SharedControlNode:
         self.deliberative: DeliberativeLayer = loop.deliberative
         self.sequencer: Sequencer = loop.sequencer
         self.predictive: PredictiveLayer | None = loop.predictive
+        if self.predictive is not None:  # nothing reads them here, and a node runs for hours
+            self.predictive.keep_plans = False
         self.execution: ExecutionLayer = loop.execution
         self.injector: FaultInjector = loop.injector
         self.supervisor: SafetySupervisor = loop.supervisor
@@ -184,9 +186,7 @@ class SharedControlNode:
         None: the scenario's. Bad input is an :class:`~mpcshare.errors.InputError`, as for
         every entry point.
         """
-        from dataclasses import replace as _replace
-
-        loop = (spec if scheme is None else _replace(spec, scheme=scheme)).make_loop()
+        loop = (spec if scheme is None else replace(spec, scheme=scheme)).make_loop()
         return cls(loop.scenario, loop.mode, loop=loop, **kw)  # type: ignore[arg-type]
 
     def reset(self, t0: float | None = None) -> None:
