@@ -8,8 +8,6 @@ from typing import Any
 
 #: The scenario whose layers' parameters an assessment uses by default (its world is not).
 DEFAULT_SCENARIO = "paper-doorway"
-#: The schemes: the paper's, and issue 14's predictive mediator and sequencer (opt-in).
-SCHEMES = ("paper", "predictive")
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
@@ -21,8 +19,10 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     sp.add_argument("--scan", default=None, help="scan topic (or CARMEN message)")
     sp.add_argument("--odom", default=None, help="odometry topic, or /tf")
     sp.add_argument("--cmd", default=None, help="command topic (Twist, TwistStamped or Joy)")
+    from mpcshare.schemes import scheme_names
+
     sp.add_argument("--scheme", default="paper",
-                    help=f"shared-control scheme: {', '.join(SCHEMES)}")
+                    help=f"shared-control scheme: {', '.join(scheme_names())}")
     sp.add_argument("--scenario", default=DEFAULT_SCENARIO,
                     help="scenario whose platform and layer parameters are used "
                          f"(default {DEFAULT_SCENARIO}; its obstacles are not)")
@@ -53,9 +53,7 @@ def handle(args: argparse.Namespace) -> int:
     from mpcshare.assess import ASSESS_COLUMNS, assess, summarize_assessment, trace_rows
     from mpcshare.atomic import OutputError, atomic_write_files
     from mpcshare.errors import InputError
-    from mpcshare.loop import Loop
     from mpcshare.runspec import RunSpec
-    from mpcshare.scenario import Scenario
     from mpcshare.targets import check_folder
     from mpcshare.world.recordings import DEFAULT_PERIOD, read_recording
 
@@ -65,15 +63,7 @@ def handle(args: argparse.Namespace) -> int:
         raise InputError("argument", "--period", f"must be > 0 [s], got {period}")
     spec = RunSpec(args.scenario, mode=args.mode, seed=0, overrides=tuple(args.overrides),
                    backend=args.backend, horizon=args.horizon)
-    if "scheme" in Scenario.model_fields:  # the scenario's scheme key decides the layers
-        loop = replace(spec, scheme=args.scheme).make_loop()
-    elif args.scheme not in SCHEMES:
-        raise InputError("argument", "--scheme",
-                         f"unknown scheme {args.scheme!r} (available: {', '.join(SCHEMES)})")
-    elif args.scheme == "predictive":  # until then: the loop's predictive flag
-        loop = Loop(spec.load(), mode=args.mode, seed=0, predictive=True)
-    else:
-        loop = spec.make_loop()
+    loop = replace(spec, scheme=args.scheme).make_loop()  # RunSpec checks the name
     rec = read_recording(args.recording, scan=args.scan, odom=args.odom, cmd=args.cmd,
                          period=period)
     with tqdm(total=len(rec), unit="scan", desc="assess", disable=not sys.stderr.isatty(),
