@@ -629,8 +629,7 @@ def read_carmen(path: str | Path, message: str | None = None,
     fin_all = fin_all[np.isfinite(fin_all)]
     top_reading = float(fin_all.max()) if fin_all.size and fin_all.max() > 0 else 1.0
     if message in _LASER_OLD:
-        allr = np.concatenate([r["ranges"] for r in rows])
-        fin = allr[np.isfinite(allr)]
+        fin = fin_all
         if fin.size:
             top = float(fin.max())
             at_top = np.count_nonzero(fin >= top - 1e-9)
