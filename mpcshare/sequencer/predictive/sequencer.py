@@ -243,8 +243,10 @@ class PredictiveSequencer:
         guess = next((c for c in cands if pr.verify(c, tol=0.05)), None)
         if guess is None:
             guess = pr.braking_plan()
+            safe_start = pr.verify(guess)
+        else:  # clear (just checked): safe if also within the limits to verify's own tol
+            safe_start = pr.violation(guess) <= 1e-6
         status, iters = "unsolved", 0
-        safe_start = pr.verify(guess)
         cur = guess
         for _attempt in range(1 + self.params.recover_iter):
             try:
