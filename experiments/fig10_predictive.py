@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from mpcshare import plotting
+from mpcshare.analysis import alpha_total_variation
 from mpcshare.runspec import RunSpec
 from mpcshare.world.generate import FieldParams, generate
 
@@ -47,11 +48,10 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
         res, plans = runs(sc)
         panels.append({"runs": res, "plans": plans, "label": label})
         for scheme, r in res.items():
-            a = r.column("alpha")
             rows.append({"scene": label, "scheme": scheme, "termination": r.termination
                          + (f" ({r.hit})" if r.hit else ""),
                          "time [s]": round(r.records[-1].t, 1) if r.records else 0.0,
-                         "alpha TV": round(float(np.abs(np.diff(a)).sum()), 2),
+                         "alpha TV": round(alpha_total_variation(r.column("alpha")), 2),
                          "plan fallbacks": r.plan_fallbacks})
     fig = plotting.plot_predictive(panels, title="paper vs predictive scheme, collaborative")
     plotting.save_figure(fig, out / "fig10_predictive.png")

@@ -23,6 +23,7 @@ from matplotlib import patches  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from mpcshare.analysis import alpha_total_variation  # noqa: E402
 from mpcshare.execution.plant import footprint_corners  # noqa: E402
 from mpcshare.loop import RunResult  # noqa: E402
 from mpcshare.scenario import Scenario  # noqa: E402
@@ -851,7 +852,7 @@ def plot_predictive(panels: Sequence[dict[str, Any]], title: str = "") -> Figure
             ax.plot(xy[-1, 0], xy[-1, 1], m, color=c, ms=9, mec="k")
             ax2.plot(res.column("x"), res.column("alpha"), color=col, lw=1.2,
                      label=f"{scheme} (total variation "
-                           f"{float(np.abs(np.diff(res.column('alpha'))).sum()):.1f})")
+                           f"{alpha_total_variation(res.column('alpha')):.1f})")
         for _, plan in p.get("plans", []):
             draw_plan(ax, plan, pl.width, pl.length)
         ax.plot([], [], color="tab:purple", lw=0.9, label="predicted plans (footprints)")
