@@ -8,7 +8,7 @@ A real robot would replace only this layer.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -54,7 +54,8 @@ class ExecutionOutput:
     omega_cmd : float
         Mean commanded turn rate over the period in [rad/s] (likewise).
     law : str
-        Which law drove the period: "tracking" (Kanayama) or "polar" (sideways fallback).
+        Which law drove the period: "tracking" (Kanayama) or "polar" (sideways fallback);
+        "hold" (:meth:`ExecutionLayer.hold`, a velocity command) or "brake".
     """
 
     state: UnicycleState
@@ -136,12 +137,7 @@ class ExecutionLayer:
         ``a_max`` / ``alpha_max`` shape the stop, so from speed v the platform stops within
         v^2 / (2 a_max) (plus the rounding of one substep).
         """
-        n = self.controller.params.substeps
-        dt = T / n
-        st = state
-        for _ in range(n):
-            st = self.plant.step(st, 0.0, 0.0, dt)
-        return ExecutionOutput(st, 0.0, 0.0, "brake")
+        return replace(self.hold(state, 0.0, 0.0, T), law="brake")
 
     def braking_path(self, state: UnicycleState, T: float, every: int = 2) -> np.ndarray:
         """The poses of a full stop from ``state``, as :meth:`brake` would drive it.
