@@ -2,7 +2,12 @@
 
 :class:`SharedControlNode` takes scans, joystick samples (or a twist) and odometry and gives
 one ``(v, omega)`` per period; :class:`SimulatedRobot` gives it the simulator's sensors and
-plant. :mod:`mpcshare.ros` is the ROS 1 transport of both.
+plant. What a middleware node needs besides its transport is here too: the adapter
+(:mod:`~mpcshare.node.adapter`: message conversion, ticks, the watchdog), its parameters
+(:mod:`~mpcshare.node.config`), the messages (:mod:`~mpcshare.node.messages`), the
+lock-step simulated robot (:mod:`~mpcshare.node.lockstep`) and the latency probe
+(:mod:`~mpcshare.node.probe`). :mod:`mpcshare.ros` (ROS 1) and :mod:`mpcshare.ros2` (ROS 2
+over DDS) are the two thin transports.
 """
 
 from mpcshare.node.core import SCHEMES, NodeStatus, SharedControlNode

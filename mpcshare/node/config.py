@@ -1,8 +1,10 @@
-"""The node's ROS parameters: its own keys, and every scenario key as ``--set`` has it.
+"""The node's parameters on any middleware: its own keys, and every scenario key.
 
-Private parameters (``~name``) are read as one tree; nested namespaces join with dots, so
-``~safety/joystick_timeout`` (a launch file's ``<param name="safety/joystick_timeout">`` or a
-``<rosparam>`` block ``safety: {joystick_timeout: 0.3}``) is the scenario key
+One tree of parameters, whatever carried it: ROS 1's private parameters (``~name``, nested
+namespaces), ROS 2's (``-p name:=value``, a ``--params-file``'s ``ros__parameters``). Nested
+keys join with dots, so ROS 1's ``~safety/joystick_timeout`` (a launch file's ``<param
+name="safety/joystick_timeout">`` or a ``<rosparam>`` block ``safety: {joystick_timeout:
+0.3}``) and ROS 2's ``safety.joystick_timeout`` are the scenario key
 ``safety.joystick_timeout``, exactly as ``--set safety.joystick_timeout=0.3``. The node's own
 keys are those of :data:`NODE_KEYS`; any other key is a scenario override, validated with the
 scenario (an unknown key is one ``error:`` line, exit 2).
@@ -19,7 +21,7 @@ from typing import Any
 from mpcshare.errors import InputError
 from mpcshare.node.params import NodeParams
 
-__all__ = ["NODE_KEYS", "RosNodeConfig", "config_from_params", "flatten"]
+__all__ = ["NODE_KEYS", "TOPICS", "NodeConfig", "config_from_params", "flatten"]
 
 #: Topic names and their defaults (relative names: a namespace or a remap applies).
 TOPICS = {
@@ -82,7 +84,7 @@ def _toml(v: Any) -> str:
 
 
 @dataclass(frozen=True)
-class RosNodeConfig:
+class NodeConfig:
     """The node's configuration: scenario, overrides, inputs, topics."""
 
     scenario: str
@@ -99,11 +101,12 @@ class RosNodeConfig:
 
 def config_from_params(private: Mapping[str, Any], scenario: str | None = None,
                        mode: str | None = None, overrides: tuple[str, ...] = (),
-                       scheme: str | None = None) -> RosNodeConfig:
-    """Split the private parameters into the node's keys and the scenario's overrides.
+                       scheme: str | None = None, source: str = "~param") -> NodeConfig:
+    """Split the parameters into the node's keys and the scenario's overrides.
 
     ``scenario``, ``mode`` and ``overrides`` from the command line win over the parameters
-    (overrides are applied after the parameters' own).
+    (overrides are applied after the parameters' own). ``source`` names where the
+    parameters came from in an error line (ROS 1: ``~param``).
     """
     flat = flatten(private)
     vals = {k: flat.pop(k, d) for k, d in NODE_KEYS.items()}
@@ -119,7 +122,7 @@ def config_from_params(private: Mapping[str, Any], scenario: str | None = None,
         vals["mode"] = mode
     for key, allowed in choices.items():
         if vals[key] not in allowed:
-            raise InputError("~param", key, f"must be one of {', '.join(allowed)}, "
+            raise InputError(source, key, f"must be one of {', '.join(allowed)}, "
                              f"got {vals[key]!r}")
     try:
         node = NodeParams(
@@ -137,15 +140,15 @@ def config_from_params(private: Mapping[str, Any], scenario: str | None = None,
         text = str(e)
         key, _, msg = text.partition(": ")
         key = _FIELD_KEYS.get(key, key)
-        raise InputError("~param", key if msg else "(node)", msg or text) from None
+        raise InputError(source, key if msg else "(node)", msg or text) from None
     try:
         sync_wait = float(vals["sync_wait"])
     except (TypeError, ValueError):
         sync_wait = math.nan
     if not (sync_wait >= 0.0 and math.isfinite(sync_wait)):
-        raise InputError("~param", "sync_wait", f"must be >= 0 s, got {vals['sync_wait']!r}")
+        raise InputError(source, "sync_wait", f"must be >= 0 s, got {vals['sync_wait']!r}")
     own = tuple(f"{k}={_toml(v)}" for k, v in sorted(flat.items()))
-    return RosNodeConfig(
+    return NodeConfig(
         scenario=str(scenario if scenario is not None else vals["scenario"]),
         mode=vals["mode"], scheme=vals["scheme"], overrides=own + tuple(overrides), node=node,
         topics={k: str(vals[f"topics.{k}"]) for k in TOPICS},
