@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 TEST_STAMP := $(VENV)/.installed-test
 
-.PHONY: figures studies test test-ros ros-deps bench lint clean
+.PHONY: figures studies test test-ros test-ros2 ros-deps bench lint clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -78,6 +78,20 @@ $(ROS_STAMP): pyproject.toml | $(ROS_BIN)/python
 test-ros: ros-deps $(ROS_STAMP)
 	$(ROS_BIN)/ruff check mpcshare/ros mpcshare/cli/ros.py tests_ros
 	$(ROS_BIN)/python -m pytest tests_ros -p no:cacheprovider
+
+# ROS 2: the node over DDS (Cyclone DDS's PyPI wheel, the `ros2` extra) in the same venv as
+# `make test`; no ROS 2 install is needed (rclpy is not used). Every test runs on a DDS domain
+# of its own, loopback only (no multicast, no other address); every process it starts is
+# ended by its id. Two workers: the tests wait on events, not on the clock.
+ROS2_STAMP := $(VENV)/.installed-ros2
+
+$(ROS2_STAMP): pyproject.toml $(TEST_STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[test,ros2]"
+	touch $@
+
+test-ros2: $(ROS2_STAMP)
+	$(BIN)/ruff check mpcshare/ros2 mpcshare/node mpcshare/cli/ros2.py tests_ros2
+	$(BIN)/python -m pytest tests_ros2 -p no:cacheprovider -n $(TEST_WORKERS) --dist load
 
 bench: $(STAMP)
 	$(BIN)/mpcshare bench

@@ -14,7 +14,7 @@ from collections.abc import Callable
 from typing import Any
 
 SECTIONS = ("world", "execution", "human", "deliberative", "sequencer", "loop", "predictive",
-            "node", "ros", "recordings")
+            "node", "ros", "ros2", "recordings")
 
 
 def measure(fn: Callable[[], Any], repeat: int, warmup: int = 20) -> tuple[float, float]:

@@ -38,15 +38,16 @@ def _recorded(sc: Any, predictive: bool = False) -> list[Any]:
     return out
 
 
-def run(quick: bool) -> list[dict[str, Any]]:
-    """One collaborative tick and one loop step of paper-doorway, per sequencer."""
+def run(quick: bool, cases: tuple[tuple[str, tuple[str, ...], bool], ...] = CASES
+        ) -> list[dict[str, Any]]:
+    """One collaborative tick and one loop step of paper-doorway, per case of ``cases``."""
     from mpcshare.loop import Loop
     from mpcshare.node import SharedControlNode, feed
     from mpcshare.scenario import load_scenario
 
     n = 200 if quick else 1500
     rows = []
-    for label, overrides, predictive in CASES:
+    for label, overrides, predictive in cases:
         sc = load_scenario("paper-doorway", list(overrides))
         loop = Loop(sc, mode="collaborative", seed=0, predictive=predictive)
 

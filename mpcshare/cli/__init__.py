@@ -1,7 +1,7 @@
 """The ``mpcshare`` command line.
 
 Subcommands: ``scenarios``, ``run``, ``figures``, ``sweep``, ``bench``, ``drive``, ``replay``,
-``ros``, ``generate``, ``map``, ``assess``.
+``ros``, ``ros2``, ``generate``, ``map``, ``assess``.
 Bad input of any kind is one line ``error: FILE: KEY: message`` on stderr and exit code 2;
 a run that ends in a collision is an outcome, not an error (exit 0).
 
@@ -30,6 +30,7 @@ COMMANDS: tuple[str, ...] = (
     "drive",
     "replay",
     "ros",
+    "ros2",
     "generate",
     "map",
     "assess",
@@ -66,7 +67,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             from mpcshare.cli.ros import strip_ros_args
 
             argv = strip_ros_args(argv)
+        ros_args: list[str] = []
+        if argv[:1] == ["ros2"]:  # ROS 2's --ros-args ... [--] are read by mpcshare.ros2
+            from mpcshare.cli.ros2 import split_ros_args
+
+            argv, ros_args = split_ros_args(argv)
         args = build_parser().parse_args(argv)
+        args.ros_args = ros_args
         func: Callable[[argparse.Namespace], int] = args.func
         return int(func(args) or 0)
     except InputError as e:

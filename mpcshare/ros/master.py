@@ -10,13 +10,14 @@ another host: ``ROS_MASTER_URI`` and ``ROS_IP`` are loopback.
 from __future__ import annotations
 
 import os
-import signal
 import socket
 import subprocess
 import time
 import xmlrpc.client
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+
+from mpcshare.node.procs import spawn, stop_process
 
 __all__ = ["RosMaster", "free_port", "ros_env", "stop_process"]
 
@@ -43,34 +44,6 @@ def ros_env(port: int, home: str | Path, base: Mapping[str, str] | None = None) 
     )
     env.pop("ROS_HOSTNAME", None)
     return env
-
-
-def stop_process(proc: subprocess.Popen, timeout: float = 10.0) -> int | None:
-    """End ``proc`` and its process group by their id: SIGINT, then SIGTERM, then SIGKILL.
-
-    The process must have been started with ``start_new_session=True`` (its group id is
-    its pid). Returns its exit code (None if it could not be reaped).
-    """
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-        if proc.poll() is not None:
-            break
-        try:
-            os.killpg(proc.pid, sig)
-        except ProcessLookupError:
-            break
-        try:
-            proc.wait(timeout)
-        except subprocess.TimeoutExpired:
-            continue
-    # Whatever the group still holds (rosout, a child that ignored SIGINT) ends with it.
-    try:
-        os.killpg(proc.pid, signal.SIGKILL)
-    except (ProcessLookupError, PermissionError):
-        pass
-    try:
-        return proc.wait(timeout)
-    except subprocess.TimeoutExpired:
-        return None
 
 
 class RosMaster:
@@ -130,13 +103,7 @@ class RosMaster:
     def spawn(self, argv: Sequence[str], name: str,
               env: Mapping[str, str] | None = None) -> subprocess.Popen:
         """Start a process on this master (own session; output to HOME/NAME.log)."""
-        log = open(self.home / f"{name}.log", "wb")  # noqa: SIM115 (closed with the process)
-        try:
-            proc = subprocess.Popen(list(argv), env=dict(env) if env else self.env(),
-                                    stdout=log, stderr=subprocess.STDOUT,
-                                    stdin=subprocess.DEVNULL, start_new_session=True)
-        finally:
-            log.close()
+        proc = spawn(argv, self.home / f"{name}.log", env if env else self.env())
         self.procs.append(proc)
         return proc
 

@@ -1,0 +1,1 @@
+"""ROS 2 transport of the shared-control node: DDS through Cyclone DDS (PyPI ``cyclonedds``)."""
