@@ -96,8 +96,9 @@ class CertaintyGrid:
     erode it; and only every s-th beam casts a ray, s the largest stride that keeps
     adjacent rays within one cell of each other where they end (s = 5 for a 0.5 deg
     laser and a 41-cell grid), so every free cell in view is still crossed. Beams with
-    no return (``+inf`` or beyond ``range_max``, REP 117) clear their whole ray; NaN or
-    too-short readings are skipped. Rays are cut at the largest disc round the scanner's
+    no return (``+inf``, REP 117) clear their whole ray; NaN, ``-inf`` and any other
+    reading outside [range_min, range_max] (a driver's no-return code is no measurement)
+    are skipped: neither hit nor cleared. Rays are cut at the largest disc round the scanner's
     cell that stays inside the grid.
     """
 
@@ -244,7 +245,7 @@ class CertaintyGrid:
             shift = round(st * (RAY_DIRECTIONS / (2 * math.pi)))
             k = (k0 + shift) % RAY_DIRECTIONS
             rr = r[::stride]
-            free_len = np.where(valid[::stride], rr - 0.5 * h, (rr > scan.range_max) * cap)
+            free_len = np.where(valid[::stride], rr - 0.5 * h, np.isposinf(rr) * cap)
             keep = entry[k] < np.minimum(free_len, cap)[:, None]
             crossed = np.bincount(cells[k][keep] + (ci * g + cj), minlength=g * g)
             crossed[hits > 0] = 0

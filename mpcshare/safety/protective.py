@@ -66,6 +66,12 @@ def _seen(scan: LaserScan, pts: np.ndarray) -> np.ndarray:
     or only grazed, as the corner of a door post is once the platform is beside it (a
     version that took "the nearest beam reads farther" for free space lost that corner,
     and hit it).
+
+    Readings are taken as REP 117 means them: a return is a finite range within
+    [range_min, range_max]; ``+inf`` is no return within ``range_max`` (free); NaN, ``-inf``
+    and any other value (a driver's no-return code such as 81.83 m or 0) are no measurement,
+    so they neither re-measure nor free a point. A point whose bearing falls in a sector
+    without beams (an explicit beam list with a gap) is out of view.
     """
     sx, sy, sth = (float(v) for v in scan.pose)
     dx, dy = pts[:, 0] - sx, pts[:, 1] - sy
@@ -83,15 +89,32 @@ def _seen(scan: LaserScan, pts: np.ndarray) -> np.ndarray:
         return out
     dx, dy = dx[ahead], dy[ahead]
     bearing = np.remainder(np.arctan2(dy, dx) - sth - scan.angle_min, math.tau)
-    idx = np.rint(bearing / inc).astype(np.int64)
-    inside = idx < n
+    if scan._angles is None or _evenly_spaced(scan):
+        idx = np.rint(bearing / inc).astype(np.int64)
+        inside = idx < n
+    else:  # an uneven layout: the nearest beam, and in view only within its spacing
+        rel = np.asarray(scan.angles, dtype=float) - float(scan.angles[0])
+        j = np.clip(np.searchsorted(rel, bearing), 1, n - 1)
+        idx = np.where(bearing - rel[j - 1] <= rel[j] - bearing, j - 1, j).astype(np.int64)
+        gap = np.diff(rel)
+        local = np.minimum(np.r_[gap[:1], gap], np.r_[gap, gap[-1:]])[idx]
+        inside = (np.abs(bearing - rel[idx]) <= 0.5 * local + 1e-12) & (bearing <= rel[-1]
+                                                                        + 0.5 * local)
     d = np.hypot(dx, dy)
     r = ranges[np.clip(idx[:, None] + _AROUND, 0, n - 1)]  # (k, 3): the beam and neighbours
     dd = d[:, None]
-    near = (np.abs(r - dd) <= REMEASURED).any(axis=1)  # NaN and -inf: False
-    free = (r >= dd + SEEN_TOLERANCE).all(axis=1)  # +inf: True; NaN: False
+    ret = (r >= scan.range_min) & (r <= scan.range_max)  # returns only (NaN compares False)
+    near = (ret & (np.abs(r - dd) <= REMEASURED)).any(axis=1)
+    free = (np.isposinf(r) | (ret & (r >= dd + SEEN_TOLERANCE))).all(axis=1)
     out[ahead] = inside & (near | free)
     return out
+
+
+def _evenly_spaced(scan: LaserScan) -> bool:
+    """True when the scan's beams are ``angle_min + i angle_increment`` (to 1e-9 rad)."""
+    a = np.asarray(scan.angles, dtype=float)
+    even = scan.angle_min + scan.angle_increment * np.arange(a.size)
+    return bool(a.size == 0 or np.max(np.abs(a - even)) <= 1e-9)
 
 
 _AROUND = np.array([-1, 0, 1])

@@ -1,0 +1,112 @@
+"""Every layer reads a real scan's readings as REP 117 means them (issue 22, item 3).
+
+A return is a finite range within [range_min, range_max]; ``+inf`` is no return within
+``range_max`` (free space up to it); NaN, ``-inf`` and any other value (a driver's no-return
+code: 81.83 m from a SICK in 80 m mode, 0 from a Hokuyo) are no measurement: never a point,
+never free space. Checked where a scan becomes obstacles or free space: the VFH certainty
+grid (HIMM), the protective field's and the predictive sequencer's memory of points, the
+scan's own points and the supervisor's verdict.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mpcshare.deliberative import CertaintyGrid
+from mpcshare.safety.params import SafetyParams
+from mpcshare.safety.protective import ProtectiveField
+from mpcshare.safety.supervisor import SafetySupervisor
+from mpcshare.world.scan import LaserScan
+
+HL, HW = 0.325, 0.275
+#: What a beam may read that is not a return (the code 81.83 m is beyond range_max 8.191 m).
+NOT_A_RETURN = (math.nan, -math.inf, 81.83, 0.0, 0.01)
+
+
+def _scan(ranges, inc=math.radians(0.5), angle_min=-math.pi / 2, pose=(0.0, 0.0, 0.0),
+          angles=None):
+    r = np.asarray(ranges, dtype=float)
+    return LaserScan(angle_min, angle_min + inc * (len(r) - 1), inc, 0.05, 8.191, r,
+                     pose=pose, _angles=None if angles is None else np.asarray(angles))
+
+
+@pytest.mark.parametrize("reading", NOT_A_RETURN)
+def test_himm_neither_hits_nor_clears_on_a_reading_that_is_no_measurement(reading):
+    """A wall cell seen at 1 m stays as certain when the next scans read NaN, -inf or a
+    code along the same beam; +inf (REP 117's no return) clears it.
+    (Break: clear on ``rr > range_max`` as before, and the code 81.83 m erases the wall.)"""
+    g = CertaintyGrid(0.1, 41)
+    g.recentre(0.05, 0.05)
+    one = lambda r: _scan([r], inc=1e-6, pose=(0.05, 0.05, 0.0))  # noqa: E731
+    for _ in range(3):
+        g.update(one(1.0))
+    before = g.values.copy()
+    for _ in range(3):
+        g.update(one(reading))
+    np.testing.assert_array_equal(g.values, before)
+    for _ in range(3):
+        g.update(one(math.inf))
+    assert g.values.sum() < before.sum()  # +inf is free space: the ray clears
+
+
+def _remembered_after(reading) -> bool:
+    """A point 0.6 m ahead is remembered, then a scan reads ``reading`` on all three beams
+    round its bearing: is it still remembered?"""
+    f = ProtectiveField(HL, HW, 0.02, 1.5, 1.0)
+    pose = np.zeros(3)
+    f.observe(pose, None, points=np.array([[0.6, 0.0]]))
+    f.observe(pose, None, points=np.zeros((0, 2)))
+    r = np.full(361, np.inf)
+    r[179:182] = reading
+    f.observe(pose, _scan(r))
+    return [0.6, 0.0] in f.memory_points.tolist()
+
+
+@pytest.mark.parametrize("reading", NOT_A_RETURN)
+def test_the_memory_keeps_a_point_where_the_beams_give_no_measurement(reading):
+    """NaN, -inf and codes round a remembered point keep it; +inf and a return beyond it
+    drop it. (Break: ``free = r >= d + tol`` on any value, as before, and the code 81.83 m
+    'frees' the point, which the platform may then drive into.)"""
+    assert _remembered_after(reading)
+    assert not _remembered_after(math.inf)
+    assert not _remembered_after(2.0)
+
+
+def test_a_point_in_a_sector_without_beams_is_out_of_view():
+    """An explicit beam list with a 30-degree gap (a scanner's view blocked by the chair):
+    a remembered point in the gap is kept although the beams either side read free.
+    (Break: bearing / mean increment as for an even layout: it lands on a free beam.)"""
+    ang = np.r_[np.linspace(-math.pi / 2, -math.radians(15), 151),
+                np.linspace(math.radians(15), math.pi / 2, 151)]
+    f = ProtectiveField(HL, HW, 0.02, 1.5, 1.0)
+    f.observe(np.zeros(3), None, points=np.array([[0.6, 0.0]]))
+    f.observe(np.zeros(3), None, points=np.zeros((0, 2)))
+    inc = float(ang[-1] - ang[0]) / (len(ang) - 1)
+    f.observe(np.zeros(3), _scan(np.full(len(ang), np.inf), inc=inc, angle_min=ang[0],
+                                 angles=ang))
+    assert [0.6, 0.0] in f.memory_points.tolist()
+    f2 = ProtectiveField(HL, HW, 0.02, 1.5, 1.0)  # and a point in view is still dropped
+    f2.observe(np.zeros(3), None, points=np.array([[0.0, 0.6]]))
+    f2.observe(np.zeros(3), None, points=np.zeros((0, 2)))
+    f2.observe(np.zeros(3), _scan(np.full(len(ang), np.inf), inc=inc, angle_min=ang[0],
+                                  angles=ang))
+    assert [0.0, 0.6] not in f2.memory_points.tolist()
+
+
+def test_no_reading_but_a_return_becomes_a_point():
+    r = np.array([1.0, math.nan, math.inf, -math.inf, 81.83, 0.0, 0.01, 8.191, 0.05])
+    sc = _scan(r, inc=0.01)
+    pts = sc.hit_points()
+    np.testing.assert_allclose(np.hypot(pts[:, 0], pts[:, 1]), [1.0, 8.191, 0.05])
+
+
+def test_a_scan_of_codes_is_invalid_and_brakes_while_inf_is_open_space():
+    """Every beam a no-return code: no measurement at all, so the supervisor takes the scan
+    as invalid (blocked, brake); every beam +inf is open space (no fault by default)."""
+    sup = SafetySupervisor(SafetyParams(), 0.1)
+    assert sup._scan_faults(0.0, _scan(np.full(361, 81.83)))[1]
+    assert sup._scan_faults(0.0, _scan(np.full(361, math.nan)))[1]
+    assert not sup._scan_faults(0.0, _scan(np.full(361, math.inf)))[1]
