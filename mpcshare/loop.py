@@ -298,7 +298,8 @@ class Loop:
         """
         pose, t = self.pose, self.t
         # Sense, with any injected fault.
-        scan = self.injector.scan(t, self.laser.scan(pose, self._rng_laser, t))
+        scan = self.injector.scan(t, self.laser.scan(pose, self._rng_laser, t,
+                                                    (self.state.v, self.state.omega)))
         self.last_scan = scan
         raw = self.human.step(t, pose)
         self.inputs.append(raw)  # recorded before injection: a replay re-injects

@@ -8,6 +8,9 @@ polygon edges, doorway walls) and the boundaries of occupied grid cells. Holes a
 seen. Ranges follow REP 117: ``+inf`` where nothing is within ``range_max``, ``-inf`` for a
 reading below ``range_min``. Gaussian noise of ``noise_std`` [m] is added when a
 ``numpy.random.Generator`` is passed (it draws one normal variate per beam, every scan).
+A real scanner's artefacts (beam layouts, quantisation, heavy tails, NaN and no-return
+codes, dropouts in bursts and on dark or glass surfaces, mixed pixels, time jitter) are
+:mod:`mpcshare.world.laser_model`'s, each off by default.
 
 Two exact methods give the same ranges (a test checks it): ``dense`` intersects every beam
 with every segment; ``span`` first finds, for each segment, the beams within the angle it
@@ -24,6 +27,13 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import TypeAdapter
 
+from mpcshare.world.laser_model import (
+    apply_artefacts,
+    beam_angles,
+    beam_increment,
+    scan_age,
+    surface_dropouts,
+)
 from mpcshare.world.params import LaserParams
 from mpcshare.world.scan import LaserScan
 from mpcshare.world.world import World
@@ -59,7 +69,15 @@ def lms200(**overrides: Any) -> LaserParams:
 
 
 def beam_count(params: LaserParams) -> int:
-    """Number of beams: ``floor((angle_max - angle_min) / angle_increment) + 1``."""
+    """Number of beams: ``floor((angle_max - angle_min) / angle_increment) + 1``.
+
+    Or ``beams``, or the length of ``angles``, where the scenario gives them
+    (:func:`~mpcshare.world.laser_model.beam_angles`).
+    """
+    if params.angles:
+        return len(params.angles)
+    if params.beams:
+        return params.beams
     span = params.angle_max - params.angle_min
     return int(math.floor(span / params.angle_increment + 1e-6)) + 1
 
@@ -78,15 +96,25 @@ class Laser:
         Raycasting method (all exact; see the module docstring).
     """
 
-    def __init__(self, params: LaserParams, world: World, method: Method = "auto") -> None:
+    def __init__(self, params: LaserParams, world: World, method: Method = "auto",
+                 *, surfaces: bool = True) -> None:
         if method not in ("auto", "dense", "span"):
             raise ValueError(f"method: must be auto, dense or span, got {method!r}")
         self.params = params
         self.world = world.visible_to_laser(params.height)
-        n = beam_count(params)
-        ang = params.angle_min + params.angle_increment * np.arange(n)
+        ang = beam_angles(params)
         ang.setflags(write=False)
         self._angles = ang
+        self._increment = beam_increment(params, ang)
+        # Per surface class, a laser of only its obstacles: a beam's return is on that
+        # surface where its range equals the whole world's (only when a scenario has one).
+        self._surfaces: list[tuple[float, Laser]] = []
+        for cls, prob in (surface_dropouts(params) if surfaces else {}).items():
+            sub = self.world.subset(lambda ob, c=cls: getattr(ob, "laser_return", "") == c)
+            if sub.obstacles:
+                self._surfaces.append((prob, Laser(params, sub, method, surfaces=False)))
+        # Beam offsets from the first beam, where the layout is not an even one.
+        self._rel = (ang - ang[0]) if params.angles else None
         self._ca, self._sa = np.cos(ang), np.sin(ang)
         s = self.world.segments
         self._x0, self._y0 = s[:, 0].copy(), s[:, 1].copy()
@@ -180,18 +208,17 @@ class Laser:
         a0 = np.arctan2(wy, wx)
         a1 = np.arctan2(wy + ey, wx + ex)
         w = np.mod(a1 - a0 + math.pi, _TWO_PI) - math.pi
-        s = np.mod(np.where(w >= 0.0, a0, a1) - (th + self.params.angle_min), _TWO_PI)
+        s = np.mod(np.where(w >= 0.0, a0, a1) - (th + self._angles[0]), _TWO_PI)
         w = np.abs(w)
-        inc = self.params.angle_increment
-        lo = np.ceil(s / inc) - 1.0
-        hi = np.floor((s + w) / inc) + 1.0
+        inc = self._increment
+        lo, hi = self._beam_window(s, w, inc)
         own = None
         wrap = s + w >= _TWO_PI - 2.0 * inc
         if np.count_nonzero(wrap):  # as wrap.any(), without the method's wrapper cost
             wi = np.flatnonzero(wrap)
-            sw = s[wi] - _TWO_PI
-            lo = np.concatenate((lo, np.ceil(sw / inc) - 1.0))
-            hi = np.concatenate((hi, np.floor((sw + w[wi]) / inc) + 1.0))
+            lo2, hi2 = self._beam_window(s[wi] - _TWO_PI, w[wi], inc)
+            lo = np.concatenate((lo, lo2))
+            hi = np.concatenate((hi, hi2))
             own = np.concatenate((np.arange(m), wi))
         lo = np.maximum(lo, 0.0).astype(np.intp)
         cnt = np.maximum(np.minimum(hi, n - 1.0).astype(np.intp) - lo + 1, 0)
@@ -209,6 +236,15 @@ class Laser:
         np.minimum.at(out, beam[hit], t[hit])
         return out
 
+    def _beam_window(self, s: np.ndarray, w: np.ndarray, inc: float) -> tuple[np.ndarray, ...]:
+        """First and last beam (as floats, one beyond each side) of arcs [s, s + w] [rad]."""
+        if self._rel is None:
+            return np.ceil(s / inc) - 1.0, np.floor((s + w) / inc) + 1.0
+        rel = self._rel  # an explicit list: the beams by search, not by division
+        lo = np.searchsorted(rel, s, side="left") - 1.0
+        hi = np.searchsorted(rel, s + w, side="right") * 1.0
+        return lo, hi
+
     def _circles(self, ox, oy, dx, dy, rmax) -> np.ndarray:
         """Nearest non-negative root of |o + t d - c| = r for every beam and circle."""
         cx, cy, crr = self._cx, self._cy, self._crr
@@ -225,8 +261,25 @@ class Laser:
         t = np.where(t0 >= 0.0, t0, b + root)  # inside a circle: the far side
         return np.where(t >= 0.0, t, np.inf).min(axis=1)
 
+    def surface_probabilities(self, r: np.ndarray,
+                              scanner_pose: tuple[float, float, float]) -> np.ndarray | None:
+        """(n,) each beam's dropout probability from the surface its range ``r`` meets.
+
+        None when the world has no dark or glass obstacle (every beam diffuse).
+        """
+        if not self._surfaces:
+            return None
+        out = np.zeros(len(r))
+        fin = np.isfinite(r)
+        for prob, sub in self._surfaces:
+            rs = sub.true_ranges(scanner_pose)
+            on = fin & (rs <= r * (1.0 + 1e-12) + 1e-12)
+            out[on] = np.maximum(out[on], prob)
+        return out
+
     def scan(
-        self, pose: Any, rng: np.random.Generator | None = None, t: float = 0.0
+        self, pose: Any, rng: np.random.Generator | None = None, t: float = 0.0,
+        twist: tuple[float, float] | None = None,
     ) -> LaserScan:
         """One scan from a platform pose.
 
@@ -236,32 +289,50 @@ class Laser:
             The platform's pose (x, y, theta) in [m, m, rad]; the scanner is ``mount_x``
             ahead of it.
         rng : numpy.random.Generator, optional
-            Source of the Gaussian range noise (std ``noise_std`` [m]); None: no noise.
+            Source of the range noise and every random artefact
+            (:func:`~mpcshare.world.laser_model.apply_artefacts`); None: none of them.
         t : float
             Time stamp in [s].
+        twist : (float, float), optional
+            The platform's (v [m/s], omega [rad/s]) at ``t``: with ``time_jitter``, the
+            scan is taken an age before ``t``, at the pose the arc back along this twist
+            gives, and stamped then (without a twist the pose is ``pose``).
 
         Returns
         -------
         LaserScan
             ``ranges`` in [m]: ``+inf`` beyond ``range_max`` (no return), ``-inf`` below
-            ``range_min`` (REP 117); ``pose`` is the scanner's pose.
+            ``range_min`` (REP 117), or as ``no_return`` says; ``pose`` is the scanner's.
         """
         p = self.params
+        age = scan_age(p, rng)
+        if age > 0.0 and twist is not None:
+            pose = _arc_back(pose, twist, age)
         sp = self.scanner_pose(pose)
         r = self.true_ranges(sp)
-        if rng is not None and p.noise_std > 0.0:
-            r = r + rng.normal(0.0, p.noise_std, len(r))
-        r[r > p.range_max] = np.inf
-        r[r < p.range_min] = -np.inf
+        r = apply_artefacts(r, p, rng, self.surface_probabilities(r, sp)
+                            if rng is not None else None)
         n = len(r)
         return LaserScan(
-            angle_min=p.angle_min,
-            angle_max=p.angle_min + (n - 1) * p.angle_increment,
-            angle_increment=p.angle_increment,
+            angle_min=float(self._angles[0]),
+            angle_max=float(self._angles[0]) + (n - 1) * self._increment,
+            angle_increment=self._increment,
             range_min=p.range_min,
             range_max=p.range_max,
             ranges=r,
             pose=sp,
-            time=float(t),
+            time=float(t) - age,
             _angles=self._angles,
         )
+
+
+def _arc_back(pose: Any, twist: tuple[float, float], age: float) -> tuple[float, float, float]:
+    """The pose ``age`` [s] before ``pose`` along the unicycle arc of ``twist`` (v, omega)."""
+    x, y, th = (float(v) for v in pose)
+    v, w = float(twist[0]), float(twist[1])
+    th0 = th - w * age
+    if abs(w) < 1e-9:
+        return (x - v * age * math.cos(th), y - v * age * math.sin(th), th0)
+    rad = v / w
+    return (x - rad * (math.sin(th) - math.sin(th0)), y + rad * (math.cos(th) - math.cos(th0)),
+            th0)

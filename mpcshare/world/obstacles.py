@@ -19,6 +19,12 @@ from mpcshare.world._geometry import polygon_problem
 Pos = Annotated[float, Field(gt=0)]
 Point = tuple[float, float]
 
+#: What a positive obstacle's surface does to the laser (``laser_return``): ``diffuse``
+#: returns every beam (the default, the paper's); ``dark`` (low reflectance: black paint,
+#: fabric) and ``glass`` (transparent or specular) lose beams with the probabilities of the
+#: scenario's ``laser.dark_dropout`` and ``laser.glass_dropout``.
+LaserReturn = Literal["diffuse", "dark", "glass"]
+
 #: Most vertices of one polygon or hole (each is an edge the laser and the world test).
 MAX_VERTICES = 1000
 
@@ -62,7 +68,11 @@ Vertices = Annotated[list[Point], Field(min_length=3, max_length=MAX_VERTICES)]
 
 @dataclass(frozen=True)
 class Circle:
-    """A cylinder: centre (x, y) in [m], radius in [m], height in [m]."""
+    """A cylinder: centre (x, y) in [m], radius in [m], height in [m].
+
+    Every positive obstacle also says who perceives it (``perceived_by_human``) and what
+    its surface does to the laser (``laser_return``, :data:`LaserReturn`).
+    """
 
     __pydantic_config__ = ConfigDict(extra="forbid")
     id: str
@@ -71,6 +81,7 @@ class Circle:
     type: Literal["circle"] = "circle"
     height: Pos = 1.0
     perceived_by_human: bool = True
+    laser_return: LaserReturn = "diffuse"
 
 
 @dataclass(frozen=True)
@@ -83,6 +94,7 @@ class Polygon:
     type: Literal["polygon"] = "polygon"
     height: Pos = 1.0
     perceived_by_human: bool = True
+    laser_return: LaserReturn = "diffuse"
 
 
 @dataclass(frozen=True)
@@ -96,6 +108,7 @@ class Wall:
     type: Literal["wall"] = "wall"
     height: Pos = 1.0
     perceived_by_human: bool = True
+    laser_return: LaserReturn = "diffuse"
 
 
 @dataclass(frozen=True)
@@ -117,6 +130,7 @@ class Doorway:
     wall_length: Pos = 1.0
     height: Pos = 2.0
     perceived_by_human: bool = True
+    laser_return: LaserReturn = "diffuse"
     thickness: Annotated[float, Field(ge=0)] = 0.0
 
     def walls(self) -> tuple[tuple[Point, Point], tuple[Point, Point]]:
@@ -181,6 +195,7 @@ class GridMap:
     type: Literal["map"] = "map"
     height: Pos = 1.0
     perceived_by_human: bool = True
+    laser_return: LaserReturn = "diffuse"
 
 
 Obstacle = Annotated[
