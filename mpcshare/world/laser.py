@@ -106,13 +106,18 @@ class Laser:
         ang.setflags(write=False)
         self._angles = ang
         self._increment = beam_increment(params, ang)
-        # Per surface class, a laser of only its obstacles: a beam's return is on that
-        # surface where its range equals the whole world's (only when a scenario has one).
+        # Per surface class, a laser of only its obstacles (a beam's return is on that
+        # surface where its range equals the whole world's), and one of the world without
+        # glass (what a beam through glass reads): only when a scenario has such obstacles.
         self._surfaces: list[tuple[float, Laser]] = []
+        self._through: Laser | None = None
         for cls, prob in (surface_dropouts(params) if surfaces else {}).items():
             sub = self.world.subset(lambda ob, c=cls: getattr(ob, "laser_return", "") == c)
             if sub.obstacles:
                 self._surfaces.append((prob, Laser(params, sub, method, surfaces=False)))
+                if cls == "glass":
+                    clear = self.world.subset(lambda ob: ob.laser_return != "glass")
+                    self._through = Laser(params, clear, method, surfaces=False)
         # Beam offsets from the first beam, where the layout is not an even one.
         self._rel = (ang - ang[0]) if params.angles else None
         self._ca, self._sa = np.cos(ang), np.sin(ang)
@@ -261,21 +266,27 @@ class Laser:
         t = np.where(t0 >= 0.0, t0, b + root)  # inside a circle: the far side
         return np.where(t >= 0.0, t, np.inf).min(axis=1)
 
-    def surface_probabilities(self, r: np.ndarray,
-                              scanner_pose: tuple[float, float, float]) -> np.ndarray | None:
-        """(n,) each beam's dropout probability from the surface its range ``r`` meets.
+    def surface_effects(self, r: np.ndarray, scanner_pose: tuple[float, float, float]
+                        ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Each beam's chance to be lost to its surface, and what it reads then.
 
-        None when the world has no dark or glass obstacle (every beam diffuse).
+        Both (n,): the probability for the surface the exact range ``r`` meets, and the
+        range read when lost (``inf`` for dark, the surface behind for glass). None when
+        the world has no dark or glass obstacle (every beam diffuse).
         """
         if not self._surfaces:
             return None
-        out = np.zeros(len(r))
+        prob = np.zeros(len(r))
         fin = np.isfinite(r)
-        for prob, sub in self._surfaces:
-            rs = sub.true_ranges(scanner_pose)
-            on = fin & (rs <= r * (1.0 + 1e-12) + 1e-12)
-            out[on] = np.maximum(out[on], prob)
-        return out
+        for p, sub in self._surfaces:
+            on = fin & (sub.true_ranges(scanner_pose) <= r * (1.0 + 1e-12) + 1e-12)
+            prob[on] = p
+        behind = np.full(len(r), np.inf)
+        if self._through is not None:
+            glass = self._surfaces[-1][1].true_ranges(scanner_pose)
+            through = fin & (glass <= r * (1.0 + 1e-12) + 1e-12)
+            behind[through] = self._through.true_ranges(scanner_pose)[through]
+        return prob, behind
 
     def scan(
         self, pose: Any, rng: np.random.Generator | None = None, t: float = 0.0,
@@ -310,7 +321,7 @@ class Laser:
             pose = _arc_back(pose, twist, age)
         sp = self.scanner_pose(pose)
         r = self.true_ranges(sp)
-        r = apply_artefacts(r, p, rng, self.surface_probabilities(r, sp)
+        r = apply_artefacts(r, p, rng, self.surface_effects(r, sp)
                             if rng is not None else None)
         n = len(r)
         return LaserScan(

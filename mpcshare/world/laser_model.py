@@ -5,6 +5,10 @@ surface crossing the scan plane. A real scanner reports something else, and this
 turns the one into the other, beam by beam, in this order (each step is skipped, and draws
 nothing from the generator, when its key is at its default):
 
+0. **Surfaces**: a beam whose return lies on an obstacle with ``laser_return = "dark"`` is
+   lost with probability ``dark_dropout`` (no return: absorbed); on ``"glass"`` with
+   probability ``glass_dropout`` it passes through and reads the surface behind (or no
+   return if there is none).
 1. **Mixed pixels** (``mixed_pixel``, ``mixed_jump``): where two neighbouring beams' exact
    ranges differ by more than ``mixed_jump`` [m] (both finite), with probability
    ``mixed_pixel`` one of the two (either, equally likely) reads ``near + u (far - near)``,
@@ -17,9 +21,7 @@ nothing from the generator, when its key is at its default):
 4. **Range limits** (REP 117): above ``range_max`` no return, below ``range_min`` ``-inf``.
 5. **Dropouts** of beams that have a return: independent with probability ``dropout``, or in
    bursts along the scan (a two-state Markov chain over the beams with stationary fraction
-   ``dropout`` and mean run length ``dropout_burst``), and per surface: a beam whose return
-   lies on an obstacle with ``laser_return = "dark"`` / ``"glass"`` is lost with probability
-   ``dark_dropout`` / ``glass_dropout``. A lost beam reads as no return.
+   ``dropout`` and mean run length ``dropout_burst``). A lost beam reads as no return.
 6. **Invalid readings**: a beam that still has a return reads NaN with probability
    ``nan_fraction``.
 7. **Encoding** of no-returns (``no_return``): REP 117's ``+inf``, NaN, or a driver's code
@@ -124,7 +126,7 @@ def burst_mask(n: int, fraction: float, burst: float, rng: np.random.Generator) 
 
 
 def apply_artefacts(r: np.ndarray, params: LaserParams, rng: np.random.Generator | None,
-                    surface_p: np.ndarray | None = None) -> np.ndarray:
+                    surface: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """The scanner's reading (steps 1-7 of the module docstring) of exact ranges ``r``.
 
     Parameters
@@ -136,8 +138,10 @@ def apply_artefacts(r: np.ndarray, params: LaserParams, rng: np.random.Generator
     rng : numpy.random.Generator or None
         The laser's random stream; None: the deterministic steps only (limits,
         quantisation, encoding): no noise, no dropouts, no mixed pixels.
-    surface_p : numpy.ndarray, optional
-        (n,) each beam's dropout probability from the surface it meets (0 for diffuse).
+    surface : (numpy.ndarray, numpy.ndarray), optional
+        Step 0's (n,) probability that each beam is lost to the surface it meets (0 for
+        diffuse) and (n,) the exact range it reads then (``inf`` for dark, the surface
+        behind for glass).
 
     Returns
     -------
@@ -146,6 +150,9 @@ def apply_artefacts(r: np.ndarray, params: LaserParams, rng: np.random.Generator
     """
     p = params
     if rng is not None:
+        if surface is not None and np.any(surface[0] > 0):
+            lost = rng.random(len(r)) < surface[0]
+            r = np.where(lost, surface[1], r)
         r = mixed_pixels(r, p, rng)
         if p.noise_std > 0.0:
             r = r + rng.normal(0.0, p.noise_std, len(r))
@@ -158,10 +165,7 @@ def apply_artefacts(r: np.ndarray, params: LaserParams, rng: np.random.Generator
     r[r < p.range_min] = -np.inf
     if rng is not None:
         ret = np.isfinite(r)
-        lost = burst_mask(len(r), p.dropout, p.dropout_burst, rng) & ret
-        if surface_p is not None and np.any(surface_p > 0):
-            lost |= ret & (rng.random(len(r)) < surface_p)
-        r[lost] = np.inf
+        r[burst_mask(len(r), p.dropout, p.dropout_burst, rng) & ret] = np.inf
         if p.nan_fraction > 0.0:
             r[np.isfinite(r) & (rng.random(len(r)) < p.nan_fraction)] = np.nan
     if p.no_return != "inf":

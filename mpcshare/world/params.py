@@ -72,8 +72,9 @@ class LaserParams:
         default, 1): independent beams.
     dark_dropout, glass_dropout : float
         Probability that a beam whose return is on an obstacle with ``laser_return = "dark"``
-        (low reflectance) or ``"glass"`` (transparent, specular) is lost (our choices: 0.5,
-        0.9); obstacles are ``"diffuse"`` by default.
+        (low reflectance: the beam reads no return) or ``"glass"`` (transparent: it reads
+        the surface behind) is lost to it (our choices: 0.5, 0.9); obstacles are
+        ``"diffuse"`` by default.
     mixed_pixel : float
         Probability that a range discontinuity of more than ``mixed_jump`` [m] between two
         neighbouring beams gives a mixed pixel: one of the two beams reads a range uniformly

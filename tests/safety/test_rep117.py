@@ -26,7 +26,10 @@ HL, HW = 0.325, 0.275
 NOT_A_RETURN = (math.nan, -math.inf, 81.83, 0.0, 0.01)
 
 
-def _scan(ranges, inc=math.radians(0.5), angle_min=-math.pi / 2, pose=(0.0, 0.0, 0.0),
+HALF_DEG = math.radians(0.5)
+
+
+def _scan(ranges, inc=HALF_DEG, angle_min=-math.pi / 2, pose=(0.0, 0.0, 0.0),
           angles=None):
     r = np.asarray(ranges, dtype=float)
     return LaserScan(angle_min, angle_min + inc * (len(r) - 1), inc, 0.05, 8.191, r,
