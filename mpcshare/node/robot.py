@@ -76,9 +76,9 @@ class SimulatedRobot:
         lp = self.loop
         pose = lp.pose
         t = lp.t
-        scan = lp.laser.scan(pose, lp._rng_laser, t)
-        joy = lp.human.step(t, pose)
         s = lp.state
+        scan = lp.laser.scan(pose, lp._rng_laser, t, (s.v, s.omega))  # as Loop.step senses
+        joy = lp.human.step(t, pose)
         return Sensed(t, scan, (s.x, s.y, s.theta), (s.v, s.omega), joy)
 
     def _advance(self, state: UnicycleState) -> None:
