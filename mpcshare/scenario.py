@@ -36,12 +36,12 @@ from mpcshare.deliberative.params import ANMParams, MediatorParams
 from mpcshare.errors import InputError
 from mpcshare.execution.params import ControllerParams, PlatformParams
 from mpcshare.human.params import HumanParams
+from mpcshare.predictive_params import PredictiveParams
 from mpcshare.safety.faults import FaultKind
 from mpcshare.safety.params import SafetyParams
 from mpcshare.schemes import DEFAULT as DEFAULT_SCHEME
 from mpcshare.schemes import SCHEMES, scheme_of, settings_of
 from mpcshare.sequencer.params import SequencerParams
-from mpcshare.sequencer.predictive.params import PredictiveParams
 from mpcshare.sim_params import SimParams
 from mpcshare.world.obstacles import Obstacle, id_problem, shape_problem
 from mpcshare.world.params import MAX_COORDINATE, LaserParams

@@ -58,8 +58,8 @@ import numpy as np
 from mpcshare.deliberative.mediator import non_collision_index
 from mpcshare.deliberative.params import MediatorParams
 from mpcshare.execution.params import PlatformParams
-from mpcshare.sequencer.predictive.params import PredictiveParams
-from mpcshare.sequencer.predictive.problem import box_clearances
+from mpcshare.footprint import box_clearances
+from mpcshare.predictive_params import PredictiveParams
 
 #: A stick deflection (|(v_h / v_max, omega_h / omega_max)|) below this is at rest.
 STICK_AT_REST = 0.02

@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from mpcshare.execution import ExecutionLayer
 from mpcshare.execution.params import ControllerParams, PlatformParams
 from mpcshare.execution.plant import Unicycle, UnicycleState
+from mpcshare.footprint import box_clearances
 from mpcshare.sequencer.predictive import (
     PredictiveParams,
     PredictiveProblem,
@@ -24,7 +25,6 @@ from mpcshare.sequencer.predictive.backends import make_solver
 from mpcshare.sequencer.predictive.backends.base import PredictiveSolver
 from mpcshare.sequencer.predictive.problem import (
     FACE_NORMALS,
-    box_clearances,
     face_rows,
     face_values,
 )

@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 
 from mpcshare.execution.params import PlatformParams
+from mpcshare.footprint import box_clearances
 from mpcshare.runspec import RunSpec
 from mpcshare.sequencer.predictive import PredictiveProblem
-from mpcshare.sequencer.predictive.problem import box_clearances
 
 PL = PlatformParams()
 T = 0.1

@@ -8,7 +8,7 @@ iteration; ``ipopt`` / ``sqpmethod``: ``casadi.nlpsol`` built once; ``naive``:
 layer with the status discipline (a failed or late solve falls back in the same step).
 """
 
-from mpcshare.sequencer.predictive.params import PredictiveParams
+from mpcshare.predictive_params import PredictiveParams
 from mpcshare.sequencer.predictive.problem import (
     PredictiveProblem,
     command_profile,

@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mpcshare.execution.params import PlatformParams
+from mpcshare.footprint import box_clearances
 
 #: Points farther than this [m] beyond the footprint's circumcircle (and the margin) from
 #: every pose of the guess and of the reference are not constrained in that step's QPs (the
@@ -162,25 +163,6 @@ def sample_stages(poses: np.ndarray, substeps: int, samples: int) -> np.ndarray:
     at = np.rint(np.arange(1, samples + 1) * (substeps / samples)).astype(np.int64)
     idx = (np.arange(n)[:, None] * substeps + at[None, :]).ravel()
     return np.vstack([poses[:1], poses[idx]])
-
-
-def box_clearances(poses: np.ndarray, points: np.ndarray, half_length: float,
-                   half_width: float) -> np.ndarray:
-    """(P, n) exact signed distance of every point to every pose's footprint in [m].
-
-    Positive outside (the Euclidean distance to the rectangle), negative inside; the same
-    as :func:`mpcshare.safety.protective.point_clearances`, with fewer temporaries.
-    """
-    c = np.cos(poses[:, 2])[:, None]
-    s = np.sin(poses[:, 2])[:, None]
-    dx = points[None, :, 0] - poses[:, 0:1]
-    dy = points[None, :, 1] - poses[:, 1:2]
-    ex = np.abs(c * dx + s * dy) - half_length
-    ey = np.abs(c * dy - s * dx) - half_width
-    m = np.maximum(ex, ey)
-    ox = np.maximum(ex, 0.0)
-    oy = np.maximum(ey, 0.0)
-    return np.where(m > 0.0, np.sqrt(ox * ox + oy * oy), m)
 
 
 def command_profile(cmd: tuple[float, float], u0: tuple[float, float], N: int, dt: float,

@@ -46,9 +46,9 @@ import numpy as np
 
 from mpcshare.execution.params import PlatformParams
 from mpcshare.execution.plant import arc_displacement
+from mpcshare.predictive_params import PredictiveParams
 from mpcshare.safety.protective import ProtectiveField
 from mpcshare.sequencer.predictive.backends import make_solver
-from mpcshare.sequencer.predictive.params import PredictiveParams
 from mpcshare.sequencer.predictive.problem import (
     PredictiveProblem,
     command_profile,

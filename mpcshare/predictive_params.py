@@ -1,4 +1,8 @@
-"""Parameters of the predictive sequencer (horizon-N MPC on the unicycle; issue 14)."""
+"""Parameters of the predictive scheme (issue 14): its mediator's and its sequencer's.
+
+Below both layers, which read them (:mod:`mpcshare.deliberative.predictive`,
+:mod:`mpcshare.sequencer.predictive`), so that neither imports the other.
+"""
 
 from __future__ import annotations
 
