@@ -43,6 +43,7 @@ from mpcshare.schemes import DEFAULT as DEFAULT_SCHEME
 from mpcshare.schemes import SCHEMES, scheme_of, settings_of
 from mpcshare.sequencer.params import SequencerParams
 from mpcshare.sim_params import SimParams
+from mpcshare.toml_writer import toml_value
 from mpcshare.world.obstacles import Obstacle, id_problem, shape_problem
 from mpcshare.world.params import MAX_COORDINATE, LaserParams
 
@@ -518,8 +519,6 @@ def scenario_to_toml(sc: Scenario, defaults: bool = False) -> str:
 
     Tables come as ``[section]``, obstacles and faults as ``[[obstacles]]`` / ``[[faults]]``.
     """
-    from mpcshare.sweep.spec import toml_value  # the sweep layer builds on this module
-
     lines = [f"# Written by mpcshare (scenario_to_toml) from scenario {sc.name!r}."]
 
     def scalars(node: dict[str, Any]) -> None:

@@ -36,10 +36,10 @@ from mpcshare.sweep.spec import (
     Trial,
     load_spec,
     spec_from_dict,
-    toml_value,
     trial_key,
 )
 from mpcshare.sweep.store import TIMING_COLUMNS, Store, flatten_summary, provenance
+from mpcshare.toml_writer import toml_value
 
 __all__ = [
     "DEFAULT_TRIAL",

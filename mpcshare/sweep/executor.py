@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
-import importlib
 import multiprocessing
 import os
 import signal
@@ -29,12 +28,10 @@ from mpcshare.errors import InputError
 from mpcshare.runspec import RunSpec
 from mpcshare.sweep.spec import Sweep, Trial
 from mpcshare.sweep.store import Store, claim_owner, provenance, utc_now
+from mpcshare.sweep.trialfn import TrialFn, resolve_trial_fn, trial_fn_name
 
 #: Seconds between looks at trials another sweep on the same store holds.
 CLAIM_POLL_S = 0.5
-
-#: A trial function: one run's summary from its :class:`~mpcshare.runspec.RunSpec`.
-TrialFn = Callable[[RunSpec], dict[str, Any]]
 
 
 @dataclass(frozen=True)
@@ -114,28 +111,6 @@ class SweepReport:
             tail += f", {self.elsewhere} run by another sweep on the store"
         return (f"{self.total} trials: {self.run} run, {self.skipped} skipped, "
                 f"{self.failed} failed{tail} in {self.wall_time_s:.1f} s{rate}")
-
-
-def resolve_trial_fn(path: str) -> TrialFn:
-    """Import a ``module:function`` trial function.
-
-    Raises
-    ------
-    ImportError, AttributeError
-        If the module or the function does not exist.
-    """
-    module, _, name = path.partition(":")
-    obj: Any = importlib.import_module(module)
-    for part in name.split("."):
-        obj = getattr(obj, part)
-    if not callable(obj):
-        raise TypeError(f"{path} is not callable")
-    return obj
-
-
-def trial_fn_name(fn: TrialFn) -> str:
-    """The ``module:qualname`` of a function (what trial keys and rows record)."""
-    return f"{fn.__module__}:{fn.__qualname__}"
 
 
 def execute_trial(fn: TrialFn, key: str, spec: RunSpec) -> TrialResult:

@@ -24,14 +24,10 @@ from tqdm import tqdm
 
 from mpcshare.atomic import atomic_write_text
 from mpcshare.scenario import scenario_to_toml
-from mpcshare.sweep.executor import (
-    SweepReport,
-    process_pool,
-    run_sweep,
-    trial_fn_name,
-)
+from mpcshare.sweep.executor import SweepReport, process_pool, run_sweep
 from mpcshare.sweep.spec import Sweep, spec_from_dict
 from mpcshare.sweep.store import Store
+from mpcshare.sweep.trialfn import trial_fn_name
 from mpcshare.world.generate import generate, human_world
 
 __all__ = ["SceneFile", "run_sweeps", "scene_sweep", "write_scenes"]

@@ -108,6 +108,8 @@ from mpcshare.scenario import (
     validation_to_input_error,
 )
 from mpcshare.sweep.derived import FUNCTIONS, Expression, compile_expression
+from mpcshare.sweep.trialfn import resolve_trial_fn
+from mpcshare.toml_writer import toml_value
 
 #: The trial function a spec runs unless it names another (``module:function``).
 DEFAULT_TRIAL = "mpcshare.runner:run_trial"
@@ -382,52 +384,6 @@ class Sweep:
     def with_trial(self, trial: str) -> Sweep:
         """The same sweep run by another trial function (a ``module:function`` name)."""
         return replace(self, trial=trial)
-
-
-def toml_value(value: Any) -> str:
-    """Write a value as TOML, so that ``parse_value(toml_value(v)) == v``.
-
-    Parameters
-    ----------
-    value : bool, int, float, str, list or dict
-        A value as TOML reads it (floats are written exactly, ``nan`` and ``inf`` included).
-
-    Raises
-    ------
-    TypeError
-        For a value TOML cannot hold (None, a date, an object).
-    """
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)
-    if isinstance(value, str):
-        return _toml_string(value)
-    if isinstance(value, list | tuple):
-        return "[" + ", ".join(toml_value(v) for v in value) + "]"
-    if isinstance(value, dict):
-        items = (f"{_toml_string(str(k))} = {toml_value(v)}" for k, v in value.items())
-        return "{" + ", ".join(items) + "}"
-    raise TypeError(f"a {type(value).__name__} has no TOML form")
-
-
-def _toml_string(text: str) -> str:
-    """A TOML basic string: quote, backslash and control characters escaped."""
-    out = []
-    for ch in text:
-        if ch in ('"', "\\"):
-            out.append("\\" + ch)
-        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
-            out.append(f"\\u{ord(ch):04x}")
-        else:
-            out.append(ch)
-    return '"' + "".join(out) + '"'
 
 
 def canonical_json(obj: Any) -> str:
@@ -775,8 +731,6 @@ def _check_trial_name(file: str, trial: str | None) -> None:
     if not _TRIAL_RE.match(trial):
         raise InputError(file, "trial", "expected module:function, a trial function of this "
                          "package (mpcshare.MODULE:function)")
-    from mpcshare.sweep.executor import resolve_trial_fn
-
     try:
         resolve_trial_fn(trial)
     except (ImportError, AttributeError, TypeError) as e:

@@ -28,9 +28,10 @@ from typing import Any
 
 from mpcshare.analysis import wilson_interval
 from mpcshare.markdown import fmt_value, md_table
-from mpcshare.sweep.executor import default_window, run_sweep, trial_fn_name
+from mpcshare.sweep.executor import default_window, run_sweep
 from mpcshare.sweep.spec import Sweep, Trial
 from mpcshare.sweep.store import Store
+from mpcshare.sweep.trialfn import trial_fn_name
 
 __all__ = [
     "Study", "by_trial", "fmt_value", "from_json", "group_rows", "md_table", "narrow",
