@@ -1,7 +1,7 @@
 """Fig. 10: the paper's scheme and the predictive one on scenario 1 and on a random field.
 
 Both schemes in collaborative mode on ``paper-obstacles`` and on one seeded random obstacle
-field (``mpcshare.world.generate``, seed declared below, a straight-driving person who does
+field (``mpcshare.generate``, seed declared below, a straight-driving person who does
 not see the laser-only boxes); the predictive run's plans are drawn at a few steps (the
 footprint every 0.6 s of the plan and where it ends at rest), and alpha against x for both.
 """
@@ -15,8 +15,8 @@ import numpy as np
 
 from mpcshare import plotting
 from mpcshare.analysis import alpha_total_variation
+from mpcshare.generate import FieldParams, generate
 from mpcshare.runspec import RunSpec
-from mpcshare.world.generate import FieldParams, generate
 
 FIELD_SEED = 10  # the field drawn (declared, not picked by outcome)
 PLAN_EVERY = 40  # steps between the plans drawn

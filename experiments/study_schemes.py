@@ -1,6 +1,6 @@
 """Study (issue 14, 4): every shared-control scheme on random obstacle fields and corridors.
 
-Scenes nobody tuned for (:mod:`mpcshare.world.generate`): seeded random obstacle fields and
+Scenes nobody tuned for (:mod:`mpcshare.generate`): seeded random obstacle fields and
 straight or L-shaped corridors with doorways, each drawn for a person who follows a route
 round what they perceive or heads straight for the goal (along a corridor's centre line),
 and who does not see the laser-only obstacles; tremor 0.08 RMS (4-8 Hz). Every scene is
@@ -35,11 +35,11 @@ import numpy as np
 
 from mpcshare import plotting
 from mpcshare.atomic import atomic_write_text
+from mpcshare.generate import CorridorParams, FieldParams, SceneParams
 from mpcshare.scenario import Scenario
 from mpcshare.sweep.cells import scheme_cell
 from mpcshare.sweep.scenes import SceneFile, run_sweeps, scene_sweep, write_scenes
 from mpcshare.sweep.study import md_table, store_timing, timing_text
-from mpcshare.world.generate import CorridorParams, FieldParams, SceneParams
 
 NAME = "schemes"
 HERE = Path(__file__).resolve().parent
@@ -266,7 +266,7 @@ def fragment(cells: dict, trials: dict, schemes: tuple[str, ...], groups: list[s
         ("QUICK setting (one scene per group, 20 s timeout): not the committed study. "
          if quick else "")
         + f"{n_scenes} seeded random scenes in each of {len(groups)} groups "
-        "(`mpcshare.world.generate` defaults: fields of 3-8 boxes and cylinders over 5-8 m; "
+        "(`mpcshare.generate` defaults: fields of 3-8 boxes and cylinders over 5-8 m; "
         "straight or L-shaped corridors 1.2-2.0 m wide with 0-2 doorways of 0.8-1.0 m and "
         "1-3 boxes or holes against the walls; each obstacle laser-only, human-only (a hole "
         "or a box under the scan plane) or seen by both), for a person who follows a route "

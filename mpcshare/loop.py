@@ -37,7 +37,7 @@ from mpcshare.safety.supervisor import SafetySupervisor
 from mpcshare.scenario import Scenario
 from mpcshare.schemes import get_scheme
 from mpcshare.sequencer import Sequencer
-from mpcshare.world import Laser, World
+from mpcshare.world import Laser
 
 
 @dataclass(frozen=True)
@@ -243,7 +243,7 @@ class Loop:
         self.seed = int(seed)
         sc = scenario
         self.T = sc.sim.T
-        self.world = World.from_scenario(sc)
+        self.world = sc.build_world()
         self.laser = Laser(sc.laser, self.world)
         self.human: HumanSource = human if human is not None else HumanModel(
             sc.human, sc.platform, self.T

@@ -46,6 +46,7 @@ from mpcshare.sim_params import SimParams
 from mpcshare.toml_writer import toml_value
 from mpcshare.world.obstacles import Obstacle, id_problem, shape_problem
 from mpcshare.world.params import MAX_COORDINATE, LaserParams
+from mpcshare.world.world import World
 
 Pose = tuple[float, float, float]
 
@@ -176,6 +177,10 @@ class Scenario(BaseModel):
     def base_dir(self) -> Path:
         """Folder that relative paths in the file (maps) are resolved against."""
         return Path(self._source).parent if self._source != "<memory>" else Path.cwd()
+
+    def build_world(self) -> World:
+        """The world of this scenario (maps relative to its file's folder)."""
+        return World(self.obstacles, self.base_dir)
 
 
 def builtin_scenarios() -> dict[str, Path]:

@@ -35,7 +35,7 @@ HORIZONS = (15, 25, 40)
 
 
 #: The random fields whose inputs the ``predictive step on random fields`` row replays:
-#: (seed, scenes) of :func:`mpcshare.world.generate.generate_scenes`, route-following driver.
+#: (seed, scenes) of :func:`mpcshare.generate.generate_scenes`, route-following driver.
 FIELDS = (14, 4)
 
 
@@ -70,10 +70,10 @@ def field_inputs(n_max: int = 300) -> tuple[Any, list[list[dict[str, Any]]], flo
     """(a field's scenario, each field's recorded inputs, mean points within reach a step).
 
     The seeded random fields of :data:`FIELDS` (boxes and discs round the person's route,
-    :mod:`mpcshare.world.generate`): many laser points near the platform at once.
+    :mod:`mpcshare.generate`): many laser points near the platform at once.
     """
+    from mpcshare.generate import FieldParams, generate_scenes
     from mpcshare.sequencer.predictive.sequencer import PredictiveSequencer
-    from mpcshare.world.generate import FieldParams, generate_scenes
 
     seed, n = FIELDS
     runs = []

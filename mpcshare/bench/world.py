@@ -23,7 +23,7 @@ def run(quick: bool) -> list[dict[str, Any]]:
 
     n = 500 if quick else 5000
     sc = load_scenario("paper-obstacles")
-    world = World.from_scenario(sc)
+    world = sc.build_world()
     laser = Laser(sc.laser, world)
     rng = np.random.default_rng(0)
     fp = footprint_corners(POSE, sc.platform.length, sc.platform.width)

@@ -32,8 +32,8 @@ def handle(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from mpcshare.errors import InputError
+    from mpcshare.generate import CorridorParams, FieldParams, GenerationError, SceneParams
     from mpcshare.sweep.scenes import write_scenes
-    from mpcshare.world.generate import CorridorParams, FieldParams, GenerationError, SceneParams
 
     if args.count < 1:
         raise InputError("argument", "--count", "must be >= 1")

@@ -135,7 +135,7 @@ class DriveView:
         self.pg = pg
         pg.font.init()
         self.sc = scenario
-        self.world = world if world is not None else World.from_scenario(scenario)
+        self.world = world if world is not None else scenario.build_world()
         self.size = (int(size[0]), int(size[1]))
         self.panel_width = int(panel_width)
         self.arrow_seconds = float(arrow_seconds)

@@ -2,7 +2,7 @@
 
 A sweep spec has one base scenario; a study over random scenes (:mod:`mpcshare.world.
 generate`) has many. :func:`write_scenes` writes each scene (and the world as its person
-perceives it, :func:`~mpcshare.world.generate.human_world`) as a scenario file, so that any
+perceives it, :func:`~mpcshare.generate.human_world`) as a scenario file, so that any
 trial can be run again by hand (``mpcshare run FILE``) and the store's trial keys hash the
 scene's own bytes; :func:`scene_sweep` makes the spec of one scene file; and
 :func:`run_sweeps` runs many specs into one store on one process pool.
@@ -23,12 +23,12 @@ import numpy as np
 from tqdm import tqdm
 
 from mpcshare.atomic import atomic_write_text
+from mpcshare.generate import generate, human_world
 from mpcshare.scenario import scenario_to_toml
 from mpcshare.sweep.executor import SweepReport, process_pool, run_sweep
 from mpcshare.sweep.spec import Sweep, spec_from_dict
 from mpcshare.sweep.store import Store
 from mpcshare.sweep.trialfn import trial_fn_name
-from mpcshare.world.generate import generate, human_world
 
 __all__ = ["SceneFile", "run_sweeps", "scene_sweep", "write_scenes"]
 
@@ -66,7 +66,7 @@ def write_scenes(folder: str | Path, kind: str, n: int, seed: int, params: Any =
     """Draw ``n`` scenes of one kind and write them as scenario files under ``folder``.
 
     Scene ``i`` is drawn from ``numpy.random.default_rng(seed).spawn(n)[i]`` (as
-    :func:`~mpcshare.world.generate.generate_scenes` does), named ``{prefix}-{i}``
+    :func:`~mpcshare.generate.generate_scenes` does), named ``{prefix}-{i}``
     (``prefix`` defaults to ``{kind}-{seed}``) and written to ``{name}.toml``, its person's
     world to ``{name}-human-world.toml``. The same arguments write the same bytes.
     """

@@ -22,7 +22,7 @@ import math
 from collections.abc import Callable, Iterable, Mapping
 from importlib import resources
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -35,9 +35,6 @@ from mpcshare.world._geometry import (
 )
 from mpcshare.world.maps import OccupancyGrid, load_map
 from mpcshare.world.obstacles import Circle, Doorway, GridMap, Hole, Polygon, Wall
-
-if TYPE_CHECKING:
-    from mpcshare.scenario import Scenario
 
 _PRUNE_MIN = 64  # clearance: prune by bounding boxes only beyond this many primitives
 
@@ -131,11 +128,6 @@ class World:
                 else:
                     self._grids[ob.id] = load_map(resolve_map_path(ob.yaml, self._base_dir))
         self._build()
-
-    @classmethod
-    def from_scenario(cls, scenario: Scenario) -> World:
-        """The world of a validated scenario (maps relative to its file's folder)."""
-        return cls(scenario.obstacles, scenario.base_dir)
 
     # -- construction ------------------------------------------------------------------------
     def _build(self) -> None:

@@ -10,13 +10,12 @@ import pytest
 from mpcshare.deliberative import DeliberativeLayer
 from mpcshare.scenario import load_scenario
 from mpcshare.world import laser as laser_mod
-from mpcshare.world import world as world_mod
 
 
 @pytest.fixture(scope="module")
 def setup():
     sc = load_scenario("paper-obstacles")
-    world = world_mod.World.from_scenario(sc)
+    world = sc.build_world()
     laser = laser_mod.Laser(sc.laser, world)
     return sc, laser
 

@@ -22,7 +22,6 @@ from mpcshare.drive.view import (  # noqa: E402
     perception_classes,
 )
 from mpcshare.scenario import load_scenario  # noqa: E402
-from mpcshare.world import World  # noqa: E402
 
 
 def _pixels(path):
@@ -36,7 +35,7 @@ def _has(px, colour):
 
 def test_perception_classes_follow_the_paper():
     sc = load_scenario("paper-obstacles")
-    cls = perception_classes(World.from_scenario(sc), sc.laser.height)
+    cls = perception_classes(sc.build_world(), sc.laser.height)
     # B: a hole (human only), C: laser only, D: both.
     assert cls == {"B": "human", "C": "laser", "D": "both"}
 

@@ -7,9 +7,9 @@ import tomllib
 import numpy as np
 import pytest
 
+from mpcshare.generate import generate
 from mpcshare.runspec import RunSpec
 from mpcshare.scenario import builtin_scenarios, load_scenario, scenario_to_toml
-from mpcshare.world.generate import generate
 
 SCENES = [*builtin_scenarios(), "field", "corridor"]
 

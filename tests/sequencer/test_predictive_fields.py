@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 
 from mpcshare.execution.plant import Unicycle
+from mpcshare.generate import FieldParams, generate_scenes
 from mpcshare.sequencer.predictive import PredictiveParams
 from mpcshare.sequencer.predictive.problem import unicycle_step
 from mpcshare.sequencer.predictive.sequencer import PredictiveSequencer
-from mpcshare.world import Laser, World
-from mpcshare.world.generate import FieldParams, generate_scenes
+from mpcshare.world import Laser
 
 N_FIELDS = 200
 STEPS = 60  # 6 s: 1.8 m at the person's 0.3 m/s, into the boxes on the line
@@ -27,7 +27,7 @@ STEPS = 60  # 6 s: 1.8 m at the person's 0.3 m/s, into the boxes on the line
 
 def run_field(sc, seed: int) -> tuple[float, float, float]:
     """(least clearance to a positive obstacle, progress toward the goal [m], final clearance)."""
-    full = World.from_scenario(sc)
+    full = sc.build_world()
     laser = Laser(sc.laser, full)
     world = full.visible_to_laser(sc.laser.height)  # only what the laser sees counts
     plant = Unicycle(sc.platform)

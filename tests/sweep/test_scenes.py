@@ -5,10 +5,10 @@ from __future__ import annotations
 import pytest
 
 from mpcshare.errors import InputError
+from mpcshare.generate import CorridorParams, generate_scenes, laser_only_ids
 from mpcshare.scenario import load_scenario
 from mpcshare.sweep.scenes import run_sweeps, scene_sweep, write_scenes
 from mpcshare.sweep.testing import failing_trial, fake_trial
-from mpcshare.world.generate import CorridorParams, generate_scenes, laser_only_ids
 
 
 def test_scene_files_are_the_generated_scenes_and_rewritten_identically(tmp_path):

@@ -148,7 +148,7 @@ def test_noise_is_reproducible_with_a_seed_and_has_the_stated_std():
 
 def test_paper_obstacles_laser_sees_c_and_d_but_not_the_hole_b():
     sc = load_scenario("paper-obstacles")
-    laser = Laser(sc.laser, World.from_scenario(sc))
+    laser = Laser(sc.laser, sc.build_world())
     assert laser.world.ids == ("C", "D")
     # From just before B facing +x the first return is C's face at x = 3.3.
     s = laser.scan((1.0, 0.0, 0.0))

@@ -10,7 +10,7 @@ import pytest
 from mpcshare.cli import main
 from mpcshare.errors import InputError
 from mpcshare.scenario import load_scenario
-from mpcshare.world import Laser, OccupancyGrid, World, lms200, load_map, save_map
+from mpcshare.world import Laser, OccupancyGrid, lms200, load_map, save_map
 
 CM = 0.01
 META = ("resolution: 0.05\norigin: [-1.0, 2.0, 0.0]\noccupied_thresh: 0.65\n"
@@ -221,7 +221,7 @@ def test_a_scenario_map_is_a_positive_obstacle_for_laser_and_collision(tmp_path)
     (tmp_path / "maps").mkdir()
     write_map(tmp_path / "maps", img, META.replace("[-1.0, 2.0, 0.0]", "[-1.0, -2.0, 0.0]"))
     sc = load_scenario(_map_scenario(tmp_path, "maps/m.yaml"))
-    world = World.from_scenario(sc)
+    world = sc.build_world()
     assert world.grids["room"].occupied.sum() == 80
     s = Laser(lms200(noise_std=0.0, mount_x=0.0), world).scan((0.0, 0.0, 0.0))
     assert s.ranges[180] == pytest.approx(2.0, abs=1e-9)
@@ -247,13 +247,13 @@ def test_a_bad_map_in_a_scenario_is_one_line_on_the_cli(tmp_path, capsys):
 def test_a_missing_map_in_a_scenario_names_the_file(tmp_path):
     sc = load_scenario(_map_scenario(tmp_path, "gone.yaml"))
     with pytest.raises(InputError) as e:
-        World.from_scenario(sc)
+        sc.build_world()
     assert e.value.file == str(tmp_path / "gone.yaml") and e.value.key == "(file)"
 
 
 def test_the_shipped_corridor_map_loads_by_name(tmp_path):
     sc = load_scenario(_map_scenario(tmp_path, "corridor"))
-    world = World.from_scenario(sc)
+    world = sc.build_world()
     g = world.grids["room"]
     assert g.occupied.any() and g.free.any()
     s = Laser(lms200(noise_std=0.0), world).scan((1.0, 0.0, 0.0))

@@ -69,7 +69,7 @@ def test_a_doorway_is_passed_when_it_leaves_the_clearance_and_not_otherwise():
     room = [Wall(id=f"room{i}", start=corners[i], end=corners[(i + 1) % 4]) for i in range(4)]
     for width, passes in ((0.65, False), (0.9, True)):
         sc = load_scenario("paper-doorway", [f"obstacles.door.width={width}"])
-        closed = World([*World.from_scenario(sc).obstacles, *room])
+        closed = World([*sc.build_world().obstacles, *room])
         route = plan_route(closed, PL, sc.start, sc.goal)
         assert (route is not None) == passes
         if passes:

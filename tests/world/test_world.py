@@ -151,7 +151,7 @@ def test_doorway_passes_a_narrower_footprint_and_stops_a_wider_one():
 
 def test_views_of_the_paper_world():
     sc = load_scenario("paper-obstacles")
-    w = World.from_scenario(sc)
+    w = sc.build_world()
     assert w.ids == ("B", "C", "D")
     assert w.human_view().ids == ("B", "D")  # C is declared unseen by the human
     assert w.visible_to_laser(sc.laser.height).ids == ("C", "D")  # the hole B never is

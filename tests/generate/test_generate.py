@@ -10,10 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mpcshare.execution.plant import Unicycle
-from mpcshare.runspec import RunSpec
-from mpcshare.scenario import Scenario
-from mpcshare.world import Hole, World
-from mpcshare.world.generate import (
+from mpcshare.generate import (
     CorridorParams,
     FieldParams,
     GenerationError,
@@ -23,6 +20,9 @@ from mpcshare.world.generate import (
     human_world,
     laser_only_ids,
 )
+from mpcshare.runspec import RunSpec
+from mpcshare.scenario import Scenario
+from mpcshare.world import Hole
 from mpcshare.world.route import RouteParams, plan_route, route_clearance, solid_world
 
 KINDS = [("field", "route"), ("field", "straight"), ("corridor", "route"),
@@ -56,7 +56,7 @@ def _check_scene(sc: Scenario, driver: str) -> None:
     # It is a scenario as a file would give it: dumping and validating gives it back.
     assert Scenario.model_validate(sc.model_dump()).model_dump() == sc.model_dump()
     sp = SceneParams()
-    world = World.from_scenario(sc)
+    world = sc.build_world()
     plane = sc.laser.height
     for ob in sc.obstacles:
         perception = ob.id.split("_")[0]

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from mpcshare.cli import main
+from mpcshare.generate import FieldParams, generate_scenes, laser_only_ids
 from mpcshare.scenario import load_scenario
-from mpcshare.world.generate import FieldParams, generate_scenes, laser_only_ids
 
 
 def test_writes_the_same_scenes_as_the_api(tmp_path, capsys):
