@@ -15,8 +15,9 @@ adapter answers through the three functions it was given: ``clock() -> now`` [s]
 ``send_cmd(v, omega)`` and ``send_state(json_text)``.
 
 Ticks: with ``tick: scan`` (the default) a scan triggers the tick (at most one per half
-period), so that a command follows its scan without waiting for a timer; the watchdog ticks
-when no scan has come for 1.5 periods (the supervisor then sees the scan age and brakes).
+period of scans, whatever the watchdog did meanwhile), so that a command follows its scan
+without waiting for a timer; the watchdog ticks when no tick has come for 1.5 periods (the
+supervisor then sees the scan age and brakes).
 Neither ROS keeps an order between topics: with ``sync_wait`` > 0 [s of wall time] the tick
 first waits, at most that long, for odometry and a stick sample stamped no earlier than the
 scan (the simulated robots publish them together, so that their runs do not depend on which
@@ -79,6 +80,7 @@ class NodeAdapter:
         self.lock = threading.Lock()
         self.arrived = threading.Condition(self.lock)  # odometry or a stick sample came
         self.last_tick = -math.inf
+        self.last_scan_tick = -math.inf
         self.ticks = 0
         self.records: list[StepRecord] = []
 
@@ -101,7 +103,12 @@ class NodeAdapter:
             if self.cfg.sync_wait > 0.0:
                 self._sync(scan.time)
             now = max(self.clock(), scan.time)
-            if now - self.last_tick >= 0.5 * self.T - 1e-9:
+            # At most one tick per half period of scans; a watchdog tick just before does
+            # not count, or a scan that comes late, right after it, would wait for the next
+            # watchdog tick (and a robot answering each twist with its next scan would lock
+            # onto the watchdog's 1.5 T).
+            if now - self.last_scan_tick >= 0.5 * self.T - 1e-9:
+                self.last_scan_tick = now
                 self.tick(now)
 
     def _sync(self, stamp: float) -> None:

@@ -160,6 +160,8 @@ def main_node(ros: RosArgs, scenario: str | None, mode: str | None,
               overrides: tuple[str, ...], scheme: str | None = None) -> int:
     """Run the node until SIGINT or SIGTERM; returns the exit code."""
     cfg, sim = node_config(ros, scenario, mode, overrides, scheme)
+    # A reader thread woken by DDS waits for the GIL at most this long [s] (default 5 ms).
+    sys.setswitchinterval(0.001)
     node = Ros2SharedControl(cfg, ros, use_sim_time=sim)
     print(node.adapter.describe() + f", domain {node.dds.domain_id}, "
           f"{'/clock' if sim else 'wall'} time", file=sys.stderr, flush=True)
