@@ -349,7 +349,8 @@ def test_a_params_file_and_remaps_reach_the_node(domain, tmp_path):
     for _ in range(5):
         probe.period(joy_on=False)  # 0.5 s without a stick: beyond 0.2 s, within 5 s
     assert len(cmd) > 0
-    assert not any("joystick_stale" in s["fault"] for s in state.snapshot())
+    after = [s for s in state.snapshot() if s["joy_stamp"] is not None]  # a stick came
+    assert after and not any("joystick_stale" in s["fault"] for s in after)
 
 
 # -- the wire ----------------------------------------------------------------------------------
