@@ -14,6 +14,9 @@ group them and what to draw.
   moved over a run.
 - :func:`signal_parts`, :func:`band_part`, :func:`band_energies`, :func:`db`,
   :func:`jackknife_gain_db`: the tremor band energies and their pooled gains.
+- :func:`direction_reversals`, :func:`time_stalled`: the summary's ``direction_reversals``
+  (how often the platform's forward speed changed sign) and ``time_stalled_s`` (how long it
+  stood while the person asked it to move).
 - :func:`outcome_rate`: ``k`` of ``n`` trials with its 95 % Wilson interval, the one count
   every study reports outcomes with (:func:`wilson_interval`).
 """
@@ -40,6 +43,9 @@ __all__ = [
     "band_energies",
     "band_part",
     "db",
+    "OMEGA_STILL",
+    "V_STILL",
+    "direction_reversals",
     "disagreement",
     "door_pass_time",
     "jackknife_gain_db",
@@ -47,6 +53,7 @@ __all__ = [
     "outcome_rate",
     "signal_parts",
     "stop_after_fault",
+    "time_stalled",
     "wilson_interval",
 ]
 
@@ -268,6 +275,74 @@ def mean_intervention(u_xy: Any, uh_xy: Any) -> float:
     """
     d = np.asarray(u_xy, dtype=float).reshape(-1, 2) - np.asarray(uh_xy, dtype=float).reshape(-1, 2)
     return float(np.hypot(d[:, 0], d[:, 1]).mean()) if len(d) else 0.0
+
+
+# -- back and forth, and standing still ----------------------------------------------------
+
+#: [m/s]: a forward speed |v| below this is "not moving along the heading" (a reversal is
+#: counted only between speeds at least this large, of opposite signs; a stall needs |v|
+#: below it). 1 cm/s: slower than a person notices the chair creep.
+V_STILL = 0.01
+#: [rad/s]: a turn rate |omega| below this is "not turning" (about 3 deg/s).
+OMEGA_STILL = 0.05
+
+
+def direction_reversals(v: Any, eps: float = V_STILL) -> int:
+    """How often the forward speed changed sign over a run: ``summary.json``'s key.
+
+    Parameters
+    ----------
+    v : array_like
+        (n,) the forward speed of each step in [m/s] (the trace's ``v``: the execution
+        layer's mean command over the step, what the chair is told to do).
+    eps : float
+        Dead band in [m/s]: speeds with ``|v| < eps`` are skipped, so a speed that passes
+        through zero (or dwells near it) on its way from forward to backward counts once,
+        and noise about a standstill counts not at all.
+
+    Returns
+    -------
+    int
+        The number of adjacent pairs of opposite sign in the subsequence of ``v`` with
+        ``|v| >= eps``: 0 for a run that only goes forward, 2k for k trips forward and back
+        ending forward.
+    """
+    a = np.asarray(v, dtype=float).reshape(-1)
+    s = np.sign(a[np.abs(a) >= eps])
+    return int(np.count_nonzero(s[1:] != s[:-1])) if s.size > 1 else 0
+
+
+def time_stalled(v: Any, omega: Any, vh: Any, omegah: Any, T: float,
+                 v_still: float = V_STILL, omega_still: float = OMEGA_STILL) -> float:
+    """Time [s] the platform stood still while the person commanded motion.
+
+    A step k counts as stalled when the platform is told neither to move nor to turn,
+    ``|v(k)| < v_still`` and ``|omega(k)| < omega_still``, while the person's own command
+    asks for motion, ``|v_h(k)| >= v_still`` or ``|omega_h(k)| >= omega_still``. Only steps
+    of the run are counted (the records end when the run ends: goal, collision, fall,
+    timeout or a stop), and a person who has let go of the stick commands nothing.
+
+    Parameters
+    ----------
+    v, omega : array_like
+        (n,) the platform's forward speed [m/s] and turn rate [rad/s] of each step (the
+        trace's ``v``, ``omega``).
+    vh, omegah : array_like
+        (n,) the person's commanded speed [m/s] (``|U_h|``'s position part over T) and turn
+        rate [rad/s] (U_h's heading part over T).
+    T : float
+        The control period in [s].
+
+    Returns
+    -------
+    float
+        ``T`` times the number of stalled steps.
+    """
+    v, omega = np.abs(np.asarray(v, dtype=float)), np.abs(np.asarray(omega, dtype=float))
+    vh, omegah = np.abs(np.asarray(vh, dtype=float)), np.abs(np.asarray(omegah, dtype=float))
+    still = (v < v_still) & (omega < omega_still)
+    asked = (vh >= v_still) | (omegah >= omega_still)
+    return float(T * np.count_nonzero(still & asked))
 
 
 # -- tremor band ---------------------------------------------------------------------------

@@ -18,7 +18,12 @@ from typing import Any
 
 import numpy as np
 
-from mpcshare.analysis import alpha_total_variation, mean_intervention
+from mpcshare.analysis import (
+    alpha_total_variation,
+    direction_reversals,
+    mean_intervention,
+    time_stalled,
+)
 from mpcshare.atomic import atomic_write_files
 from mpcshare.errors import InputError
 from mpcshare.loop import TRACE_COLUMNS, RunResult
@@ -48,7 +53,11 @@ def summarize(res: RunResult) -> dict[str, Any]:
     :func:`mpcshare.analysis.mean_intervention` compute them; ``scheme`` the scenario's
     (:mod:`mpcshare.schemes`); ``plan_fallbacks`` the predictive sequencer's fallback steps
     (the previous plan shifted, or the stop; None when the scheme's layers are not
-    predictive).
+    predictive); ``direction_reversals`` and ``time_stalled_s`` as
+    :func:`mpcshare.analysis.direction_reversals` and :func:`mpcshare.analysis.time_stalled`
+    compute them from the trace's ``v``, ``omega`` and U_h (the sign changes of v outside a
+    1 cm/s dead band; the time with |v| < 1 cm/s and |omega| < 0.05 rad/s while the person's
+    U_h asks for at least one of those, over the run's steps).
     """
     recs = res.records
     n = len(recs)
@@ -99,6 +108,11 @@ def summarize(res: RunResult) -> dict[str, Any]:
         out["protective_stops"] = res.protective_stops
     out["scheme"] = res.scenario.scheme
     out["plan_fallbacks"] = res.plan_fallbacks
+    T = res.scenario.sim.T
+    out["direction_reversals"] = direction_reversals([r.v for r in recs])
+    out["time_stalled_s"] = time_stalled(
+        [r.v for r in recs], [r.omega for r in recs],
+        [math.hypot(r.uh_x, r.uh_y) / T for r in recs], [r.uh_theta / T for r in recs], T)
     return out
 
 
