@@ -3,26 +3,36 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from typing import Any
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     """Add ``generate`` to the subcommands."""
     sp = sub.add_parser(
-        "generate", help="write seeded random scenes (fields, corridors) as scenario files",
+        "generate", help="write seeded random scenes (fields, corridors, two-perception) as "
+                         "scenario files",
         description="Draw COUNT random scenes of KIND (scene i from "
                     "numpy.random.default_rng(SEED).spawn(COUNT)[i]) and write each as "
                     "OUT/KIND-SEED-i.toml, with OUT/KIND-SEED-i-human-world.toml (the scene "
                     "without the obstacles only the laser sees).")
-    sp.add_argument("kind", choices=["field", "corridor"])
+    sp.add_argument("kind", choices=["field", "corridor", "two-perception"],
+                    help="two-perception: a laser-only box on the person's way and a hazard "
+                         "only the person sees beside or across the laser's detour")
     sp.add_argument("--seed", type=int, default=0)
     sp.add_argument("--count", type=int, default=1, help="how many scenes (default 1)")
-    sp.add_argument("--driver", choices=["route", "straight"], default="route",
-                    help="the person follows a route round what they see, or heads straight")
-    sp.add_argument("--shape", choices=["straight", "L", "any"], default="any",
-                    help="corridors only: straight, L-shaped or either")
+    sp.add_argument("--driver", choices=["route", "straight"], default=None,
+                    help="fields and corridors: the person follows a route round what they "
+                         "see, or heads straight (default route)")
+    sp.add_argument("--shape", choices=["straight", "L", "any"], default=None,
+                    help="corridors only: straight, L-shaped or either (default any)")
     sp.add_argument("--tremor", type=float, default=0.0,
-                    help="the person's tremor RMS, a fraction of full deflection")
+                    help="the person's tremor RMS, a fraction of full deflection (default 0)")
+    for flag, values in (("layout", ("open", "corridor", "doorway", "L")),
+                         ("hazard", ("hole", "drop-off", "stairwell", "kerb")),
+                         ("placement", ("beside", "across")), ("side", ("left", "right"))):
+        sp.add_argument(f"--{flag}", choices=[*values, "any"], default="any",
+                        help=f"two-perception only: the {flag} (default any: drawn per scene)")
     sp.add_argument("--out", required=True, help="folder to write the scenario files into")
     return sp
 
@@ -32,7 +42,7 @@ def handle(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from mpcshare.errors import InputError
-    from mpcshare.generate import CorridorParams, FieldParams, GenerationError, SceneParams
+    from mpcshare.generate import GenerationError, SceneParams
     from mpcshare.sweep.scenes import write_scenes
 
     if args.count < 1:
@@ -41,11 +51,8 @@ def handle(args: argparse.Namespace) -> int:
         raise InputError("argument", "--seed", "must be >= 0")
     if not 0.0 <= args.tremor <= 1.0:
         raise InputError("argument", "--tremor", "must be in [0, 1]")
-    if args.kind == "field" and args.shape != "any":
-        raise InputError("argument", "--shape", "applies to corridors only")
     scene = SceneParams(tremor_amplitude=args.tremor)
-    params = (FieldParams(driver=args.driver, scene=scene) if args.kind == "field" else
-              CorridorParams(driver=args.driver, shape=args.shape, scene=scene))
+    params = _params(args, scene)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError(str(out), "--out", "not a folder")
@@ -60,3 +67,28 @@ def handle(args: argparse.Namespace) -> int:
     for f in files:
         print(f"{f.path}: {load_scenario(f.path).description}")
     return 0
+
+
+def _params(args: argparse.Namespace, scene: Any) -> Any:
+    """The generator's parameters of ``args.kind``; a flag of another kind is an error."""
+    from mpcshare.errors import InputError
+    from mpcshare.generate import CorridorParams, FieldParams
+    from mpcshare.generate.two_perception import TwoPerceptionParams
+
+    two = ("layout", "hazard", "placement", "side")
+    if args.kind == "field" and args.shape is not None:
+        raise InputError("argument", "--shape", "applies to corridors only")
+    if args.kind == "two-perception":
+        for flag in ("driver", "shape"):
+            if getattr(args, flag) is not None:
+                raise InputError("argument", f"--{flag}", "applies to fields and corridors only")
+        return TwoPerceptionParams(scene=dataclasses.replace(
+            TwoPerceptionParams().scene, tremor_amplitude=scene.tremor_amplitude),
+            **{k: getattr(args, k) for k in two})
+    for flag in two:
+        if getattr(args, flag) != "any":
+            raise InputError("argument", f"--{flag}", "applies to two-perception scenes only")
+    driver = args.driver or "route"
+    if args.kind == "field":
+        return FieldParams(driver=driver, scene=scene)
+    return CorridorParams(driver=driver, shape=args.shape or "any", scene=scene)

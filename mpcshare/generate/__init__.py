@@ -6,15 +6,20 @@ state gives the same scene), and returns each one through the scenario model
 (:func:`~mpcshare.scenario.scenario_from_dict`: nothing skips validation).
 
 A tool above the world and the scenario format, as the sweeps are: it writes scenarios.
-One module per kind of scene (:mod:`.field`, :mod:`.corridor`); what every kind shares
-(the draft, the obstacles' perception, the route checks, the draw loop) in :mod:`.scene`.
+One module per kind of scene (:mod:`.field`, :mod:`.corridor`, :mod:`.two_perception`);
+what every kind shares (the draft, the obstacles' perception, the route checks, the draw
+loop) in :mod:`.scene`.
 
-Two kinds of scene:
+Three kinds of scene:
 
 * **field** (:class:`FieldParams`): a start at the origin, a goal ``length`` ahead, and a
   few boxes and cylinders scattered between them;
 * **corridor** (:class:`CorridorParams`): a straight or L-shaped corridor of walls, with
-  doorways across it and a few obstacles inside.
+  doorways across it and a few obstacles inside;
+* **two-perception** (:class:`TwoPerceptionParams`, :mod:`.two_perception`): a box only the
+  laser sees on the person's way and a hazard only the person sees beside or across the
+  laser's nearer detour (its own module docstring says the rest; the perceptions and drivers
+  below are the other two kinds').
 
 Every obstacle gets one of three perceptions, as the world's flags allow:
 
@@ -57,22 +62,26 @@ from mpcshare.generate.scene import (
     human_world,
     laser_only_ids,
 )
+from mpcshare.generate.two_perception import TwoPerceptionParams, generate_two_perception
 from mpcshare.scenario import Scenario
 
 __all__ = [
-    "CorridorParams", "FieldParams", "GenerationError", "SceneParams", "generate",
-    "generate_corridor", "generate_field", "generate_scenes", "human_world", "laser_only_ids",
+    "CorridorParams", "FieldParams", "GenerationError", "SceneParams", "TwoPerceptionParams",
+    "generate", "generate_corridor", "generate_field", "generate_scenes",
+    "generate_two_perception", "human_world", "laser_only_ids",
 ]
 
 
 def generate(kind: str, rng: np.random.Generator, params: Any = None,
              name: str | None = None) -> Scenario:
-    """``generate_field`` or ``generate_corridor`` by name (``"field"``, ``"corridor"``)."""
+    """A scene of one kind by name: ``"field"``, ``"corridor"`` or ``"two-perception"``."""
     if kind == "field":
         return generate_field(rng, params or FieldParams(), name or "field")
     if kind == "corridor":
         return generate_corridor(rng, params or CorridorParams(), name or "corridor")
-    raise ValueError(f"kind: expected 'field' or 'corridor', got {kind!r}")
+    if kind == "two-perception":
+        return generate_two_perception(rng, params or TwoPerceptionParams(), name or kind)
+    raise ValueError(f"kind: expected 'field', 'corridor' or 'two-perception', got {kind!r}")
 
 
 def generate_scenes(kind: str, n: int, seed: int, params: Any = None) -> list[Scenario]:
