@@ -35,8 +35,9 @@ import numpy as np
 
 from mpcshare import plotting
 from mpcshare.atomic import atomic_write_text
-from mpcshare.scenario import Scenario, builtin_scenarios
-from mpcshare.sweep.buildings import building_doc, group_stats, run_building_trial
+from mpcshare.execution.params import PlatformParams
+from mpcshare.scenario import builtin_scenarios
+from mpcshare.sweep.buildings import building_doc, group_stats, place_pair, run_building_trial
 from mpcshare.sweep.study import md_table
 from mpcshare.world.gridroute import GridPlanner, GridRouteParams, route_length, sample_pairs
 from mpcshare.world.mapping import MapParams, build_map
@@ -53,10 +54,13 @@ BUILDINGS = {
     "aces": "radish_aces-corrected.log.gz",
 }
 N_PAIRS = 20
-#: The predictive scheme runs the first N_PREDICTIVE pairs of each building (a trial of it
-#: costs 3-5 times the paper scheme's); the table compares it with the others on those.
-N_PREDICTIVE = 8
+#: Every scheme runs every pair (issue 21; issue 16 ran the predictive one on 8 per building).
+N_PREDICTIVE = N_PAIRS
 SEED = 16
+#: The variant with a laser-only box and a person-only hazard placed on each route
+#: (:func:`mpcshare.sweep.buildings.place_pair`), drawn from default_rng([SEED, b, i, 21]).
+HAZARDS = " + hazards"
+OWN_WORLD = "human alone, own world"
 BASE = "paper-doorway"
 HUMAN = {"tremor_amplitude": 0.08, "lapse_rate": 0.05, "lapse_duration": 1.0}
 ROUTES = GridRouteParams(r_min=0.4, r_pref=0.8, weight=3.0, spacing=0.5, coarsen=2)
@@ -93,30 +97,52 @@ def building_map(name: str, log: Path) -> Path:
 
 
 def jobs_for(name: str, map_yaml: Path, n: int) -> tuple[list[dict[str, Any]], list]:
-    """The trials of one building: every scheme and the human alone on each seeded pair."""
+    """The trials of one building: every scheme and the human alone on each seeded pair.
+
+    Each pair runs as drawn and with a box and a hazard placed on its route (groups ending
+    in :data:`HAZARDS`; the person alone also in their own world, without the box).
+    """
     base = tomllib.loads(builtin_scenarios()[BASE].read_text())
     base.pop("obstacles", None)
     planner = GridPlanner(load_map(map_yaml), ROUTES)
-    rng = np.random.default_rng([SEED, list(BUILDINGS).index(name)])
+    b = list(BUILDINGS).index(name)
+    rng = np.random.default_rng([SEED, b])
     pairs = sample_pairs(planner, rng, n, r_start=0.7, min_distance=5.0, max_distance=20.0)
-    has_scheme = "scheme" in Scenario.model_fields
     jobs = []
     for i, (start, goal, route) in enumerate(pairs):
         doc = building_doc(base, f"{name}-{i}", str(map_yaml.resolve()), start, goal, route,
                            human=HUMAN)
-        for scheme in schemes():
-            if scheme == "predictive" and i >= N_PREDICTIVE:
-                continue
-            d = dict(doc, scheme=scheme) if has_scheme else doc
-            pred = {} if has_scheme else {"predictive": scheme == "predictive"}
-            jobs.append({"doc": d, "mode": "collaborative", "seed": i, "building": name,
-                         **pred,
-                         "pair": i, "group": f"{scheme} scheme", "route": route,
-                         "route_m": route_length(start, route)})
-        jobs.append({"doc": doc, "mode": "human", "seed": i, "building": name, "pair": i,
-                     "group": "human alone", "route": route,
-                     "route_m": route_length(start, route)})
+        label = {"seed": i, "building": name, "pair": i, "route": route,
+                 "route_m": route_length(start, route)}
+        variants = [("", doc, None)]
+        th = doc["start"][2]
+        placed = place_pair(np.random.default_rng([SEED, b, i, 21]), planner,
+                            PlatformParams(**{k: base["platform"][k] for k in ("width",
+                                                                            "length")}),
+                            (start[0], start[1], th), route)
+        if placed is not None:
+            hdoc = dict(doc, obstacles=[*doc["obstacles"], *placed["obstacles"]],
+                        human={**doc["human"], **placed["human"]},
+                        description=f"{doc['description']}; {placed['text']}")
+            own = dict(hdoc, obstacles=[*doc["obstacles"], placed["obstacles"][1]])
+            variants.append((HAZARDS, hdoc, own))
+        for suffix, d, own in variants:
+            for scheme in schemes():
+                jobs.append({"doc": dict(d, scheme=scheme), "mode": "collaborative",
+                             "group": f"{scheme} scheme{suffix}", **label})
+            jobs.append({"doc": d, "mode": "human", "group": f"human alone{suffix}", **label})
+            if own is not None:
+                jobs.append({"doc": own, "mode": "human", "group": OWN_WORLD + suffix,
+                             **label})
     return jobs, pairs
+
+
+def _priority(job: dict[str, Any]) -> tuple[int, int]:
+    """Run order: the default scheme and the person alone first, then the others by pair."""
+    from mpcshare.schemes import DEFAULT
+
+    first = job["group"].startswith((f"{DEFAULT} scheme", "human alone"))
+    return (0 if first else 1, job["pair"])
 
 
 def _key(job: dict[str, Any]) -> str:
@@ -134,7 +160,7 @@ def run_cached(jobs: list[dict[str, Any]], store: Path) -> list[dict[str, Any]]:
             if line.strip():
                 r = json.loads(line)
                 done[r["key"]] = r
-    todo = [j for j in jobs if _key(j) not in done]
+    todo = sorted((j for j in jobs if _key(j) not in done), key=_priority)
     ctx = multiprocessing.get_context("fork")
     from tqdm import tqdm
 
@@ -188,9 +214,6 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
                          s["mean_intervention_m"], s["alpha_total_variation"], s["mean_alpha"],
                          s["min_clearance_m"]])
     subsets = [("all", "**all three**", lambda r: True)]
-    if any(r["group"] == "predictive scheme" for r in results):
-        subsets.append((f"first {N_PREDICTIVE}", f"**all three, pairs 0-{N_PREDICTIVE - 1}**",
-                        lambda r: r["pair"] < N_PREDICTIVE))
     for key, label, keep in subsets:
         for g in groups:
             trials = [r for r in results if r["group"] == g and keep(r)]
@@ -203,6 +226,7 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     elapsed = time.perf_counter() - t0
     route_m = [j["route_m"] for j in jobs if j["group"] == "human alone"]
     text = fragment(rows, groups, stats, n, len(results), elapsed, route_m, quick)
+    text += hazard_section(results, len(jobs), quick)
     atomic_write_text(out / f"{NAME}.md", text)
     return {"stats": stats, "results": results}
 
@@ -266,6 +290,54 @@ def fragment(rows, groups, stats, n, total, elapsed, route_m, quick) -> str:
         ]
     for name in BUILDINGS:
         lines += [f"![{name}](studies/{NAME}_{name}.png)", ""]
+    return "\n".join(lines) + "\n"
+
+
+def hazard_section(results: list[dict[str, Any]], planned: int, quick: bool) -> str:
+    """The variant with hazards placed on the routes: goal of the pairs the person passes."""
+    from mpcshare.schemes import DEFAULT
+
+    alone = {(r["building"], r["pair"]): r["success"] for r in results
+             if r["group"] == OWN_WORLD + HAZARDS}
+    rows, goal_ok = [], {}
+    for g in dict.fromkeys(r["group"] for r in results):
+        if not g.endswith(HAZARDS) or g.startswith(OWN_WORLD):
+            continue
+        ts = [r for r in results if r["group"] == g]
+        ok = [r for r in ts if alone.get((r["building"], r["pair"]))]
+        s_ok = group_stats(ok)
+        s_all = group_stats(ts)
+        goal_ok[g] = s_ok
+        fails = [f"{r['building']}-{r['pair']}: {r['termination']}"
+                 + (f" ({r['hit']})" if r.get("hit") else "") for r in ok if not r["success"]]
+        rows.append([g, len(ts), len(ok), _ci(s_ok, "success"), _ci(s_all, "collision"),
+                     _ci(s_all, "fall"), ", ".join(fails) or "-"])
+    own = group_stats([r for r in results if r["group"] == OWN_WORLD + HAZARDS])
+    d = goal_ok.get(f"{DEFAULT} scheme{HAZARDS}")
+    met = bool(d and d["n"] and d["success"] >= 0.98 * d["n"])
+    plain = [r for r in results if r["group"] == f"{DEFAULT} scheme"]
+    coll = sum(r["collision"] for r in plain)
+    lines = [
+        "### With hazards placed on the routes (issue 21)", "",
+        "On each pair's route a laser-only box (0.25-0.45 m, 0.8 m tall) is put on a straight "
+        "stretch in the route's middle, leaning 1-10 cm away from a hazard only the person "
+        "sees (a hole, a drop-off, a stairwell or a kerb) beside or across the laser's "
+        "nearer detour, where the map leaves room to pass on the other side "
+        "(`mpcshare.sweep.buildings.place_pair`, the pair of `mpcshare generate "
+        "two-perception`); the person reacts to the hazard (strength and look-ahead drawn) and "
+        "does not see the box. *Passes alone*: the person alone reaches the goal in their own "
+        f"world (the map and the hazard, no box): {own['success']} of {own['n']} pairs "
+        f"(of the {len({(r['building'], r['pair']) for r in results})} pairs run, these had "
+        "a place for the pair on their route). "
+        f"{len(results)} of {planned} planned trials have run.", "",
+        md_table(["series", "pairs", "passes alone", "goal (of those)", "collision", "fall",
+                  "not at the goal, of those passable"], rows), "",
+        f"Targets, `{DEFAULT}`: 0 collisions on every pair (as drawn): {coll} in "
+        f"{len(plain)} trials ({'met' if plain and not coll else 'NOT met'}); with the "
+        f"hazards placed, >= 98 % goal of the pairs the person alone passes: "
+        + (f"{_ci(d, 'success')} ({'met' if met else 'NOT met'})" if d else "not run") + ".",
+        "",
+    ]
     return "\n".join(lines) + "\n"
 
 

@@ -867,3 +867,56 @@ def plot_predictive(panels: Sequence[dict[str, Any]], title: str = "") -> Figure
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
+
+
+def plot_two_perception(runs: dict[str, RunResult], title: str = "") -> Figure:
+    """Fig. 11: the schemes side by side on one two-perception scene.
+
+    One column per scheme: the trajectory over the world (the footprint every 2 s, the
+    outcome marked), then alpha against time, then the intervention |U - U_h| (the
+    executed increment's position part against the person's) in [mm per step].
+
+    Parameters
+    ----------
+    runs : dict
+        ``{scheme: RunResult}``, in the columns' order (all on the same scenario).
+    """
+    n = len(runs)
+    fig, axes = plt.subplots(3, n, figsize=(4.2 * n, 8.4), layout="constrained",
+                             squeeze=False, height_ratios=(1.6, 1, 1))
+    for i, (scheme, res) in enumerate(runs.items()):
+        ax, ax_a, ax_u = axes[0, i], axes[1, i], axes[2, i]
+        sc = res.scenario
+        draw_world(ax, sc, labels=False)
+        route = np.array([sc.start[:2], *sc.human.route], dtype=float)
+        ax.plot(route[:, 0], route[:, 1], ":", color="0.4", lw=0.9, label="the person's route")
+        xy = _trajectory(res)
+        col = f"C{i}"
+        every = max(1, int(round(2.0 / sc.sim.T)))
+        for r in res.records[::every]:
+            _draw_footprint(ax, (r.x, r.y, r.theta), sc.platform.width, sc.platform.length,
+                            fc="none", ec=col, lw=0.5, alpha=0.6)
+        ax.plot(xy[:, 0], xy[:, 1], color=col, lw=1.4)
+        m, c = OUTCOME_MARK.get(res.termination, ("o", "k"))
+        ax.plot(xy[-1, 0], xy[-1, 1], m, color=c, ms=9, mec="k")
+        ax.set_aspect("equal")
+        ax.set_title(f"{scheme}: {res.termination}" + (f" ({res.hit})" if res.hit else ""),
+                     fontsize=9)
+        ax.legend(loc="best", fontsize=6)
+        t = res.column("t")
+        ax_a.plot(t, res.column("alpha"), color=col, lw=1.1)
+        ax_a.set_ylim(-0.03, 1.08)
+        ax_a.set_ylabel("alpha")
+        ax_a.set_title(f"total variation {alpha_total_variation(res.column('alpha')):.1f}",
+                       fontsize=8)
+        du = 1e3 * np.hypot(res.column("u_x") - res.column("uh_x"),
+                            res.column("u_y") - res.column("uh_y"))
+        ax_u.plot(t, du, color=col, lw=1.0)
+        ax_u.set_ylabel("|U - U_h| [mm per step]")
+        ax_u.set_xlabel("t [s]")
+        ax_u.set_title(f"mean {du.mean() if du.size else 0.0:.1f} mm", fontsize=8)
+        for a in (ax_a, ax_u):
+            a.grid(alpha=0.3)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return fig

@@ -61,8 +61,8 @@ from mpcshare.generate.scene import (
 from mpcshare.runspec import RunSpec
 from mpcshare.scenario import Scenario, scenario_from_dict
 
-__all__ = ["HAZARDS", "LAYOUTS", "TwoPerceptionParams", "generate_two_perception",
-           "passable_alone", "scene_tags"]
+__all__ = ["HAZARDS", "LAYOUTS", "Leg", "Pair", "TwoPerceptionParams", "draw_choices",
+           "draw_pair", "generate_two_perception", "passable_alone", "scene_tags"]
 
 Range = tuple[float, float]
 _Frac = Annotated[float, Field(ge=0, le=1)]
@@ -155,7 +155,7 @@ class TwoPerceptionParams:
                 raise ValueError(f"{name}: need 0 <= low <= high, got {value}")
 
 
-class _Leg:
+class Leg:
     """A straight stretch of the way: origin (x, y) [m], heading [rad]; (s, l) -> world.
 
     ``s`` runs along the heading, ``l`` to its left.
@@ -166,6 +166,7 @@ class _Leg:
         self.c, self.s = math.cos(heading), math.sin(heading)
 
     def at(self, s: float, lat: float) -> tuple[float, float]:
+        """The world point (x, y) [m] at ``s`` along and ``lat`` left."""
         return (self.x + s * self.c - lat * self.s, self.y + s * self.s + lat * self.c)
 
     def box(self, s0: float, s1: float, l0: float, l1: float) -> list[list[float]]:
@@ -189,7 +190,7 @@ class _Layout:
     start: tuple[float, float, float]
     goal: tuple[float, float, float]
     route: list[tuple[float, float]]
-    leg: _Leg
+    leg: Leg
     s_obstacle: float  # along ``leg``
     half_width: float  # the corridor's (inf on open floor)
     obstacles: list[dict[str, Any]]
@@ -197,7 +198,7 @@ class _Layout:
     driver: str = "line"  # or "corner-cut"
 
 
-def _walls(leg: _Leg, s0: float, s1: float, half: float, prefix: str,
+def _walls(leg: Leg, s0: float, s1: float, half: float, prefix: str,
            sides: tuple[int, ...] = (1, -1)) -> list[dict[str, Any]]:
     """Corridor walls along ``leg`` from s0 to s1, faces ``half`` from the line."""
     out = []
@@ -208,13 +209,13 @@ def _walls(leg: _Leg, s0: float, s1: float, half: float, prefix: str,
     return out
 
 
-def _end_wall(leg: _Leg, s: float, half: float, name: str) -> dict[str, Any]:
+def _end_wall(leg: Leg, s: float, half: float, name: str) -> dict[str, Any]:
     return {"id": name, "type": "polygon", "height": 2.0, "perceived_by_human": True,
             "vertices": leg.box(s, s + _WALL, -half - _WALL, half + _WALL)}
 
 
 def _straight(rng: np.random.Generator, p: TwoPerceptionParams, layout: str) -> _Layout:
-    leg = _Leg(0.0, 0.0, 0.0)
+    leg = Leg(0.0, 0.0, 0.0)
     s_ob = _u(rng, p.approach)
     length = s_ob + _u(rng, p.beyond)
     obstacles: list[dict[str, Any]] = []
@@ -247,7 +248,7 @@ def _corner(rng: np.random.Generator, p: TwoPerceptionParams) -> _Layout:
     l1 = (_u(rng, p.approach) + 1.2 + half) if not on_second else float(rng.uniform(2.0, 3.0))
     l2 = (_u(rng, p.approach) + _u(rng, p.beyond)) if on_second else float(rng.uniform(2.0, 3.0))
     cx = l1
-    leg1, leg2 = _Leg(0.0, 0.0, 0.0), _Leg(cx, 0.0, turn * 0.5 * math.pi)
+    leg1, leg2 = Leg(0.0, 0.0, 0.0), Leg(cx, 0.0, turn * 0.5 * math.pi)
     # Walls: leg 1's outer wall runs past the corner, its inner one stops at leg 2's face.
     obstacles = [
         {"id": "wall1", "type": "polygon", "height": 2.0, "perceived_by_human": True,
@@ -276,7 +277,7 @@ def _corner(rng: np.random.Generator, p: TwoPerceptionParams) -> _Layout:
         driver = "corner-cut"
     # The pair stands on a leg of the person's route (a corner-cutter's legs are slanted).
     (ax, ay), (bx, by) = ((0.0, 0.0), route[0]) if not on_second else (route[0], route[1])
-    leg = _Leg(ax, ay, math.atan2(by - ay, bx - ax))
+    leg = Leg(ax, ay, math.atan2(by - ay, bx - ax))
     span = math.hypot(bx - ax, by - ay)
     s_ob = span - _u(rng, p.beyond) if on_second else span - 1.2 - half
     return _Layout((0.0, 0.0, 0.0), (goal_xy[0], goal_xy[1], turn * 0.5 * math.pi), route,
@@ -285,12 +286,15 @@ def _corner(rng: np.random.Generator, p: TwoPerceptionParams) -> _Layout:
                            ", the pair before the corner"), driver)
 
 
-def _hazard(rng: np.random.Generator, p: TwoPerceptionParams, lay: _Layout, kind: str,
-            placement: str, side: float, ob_half: float) -> dict[str, Any] | None:
-    """The person-only hazard's scenario dict (no id), or None if it does not fit."""
-    s = lay.s_obstacle
+def _hazard(rng: np.random.Generator, p: TwoPerceptionParams, leg: Leg, s: float,
+            wall: float, kind: str, placement: str, side: float,
+            ob_half: float) -> dict[str, Any] | None:
+    """The person-only hazard's scenario dict (no id), or None if it does not fit.
+
+    ``s`` is the obstacle's place along ``leg``; ``wall`` the corridor's half width (the
+    hazard stops at the wall face; inf on open floor).
+    """
     e = _u(rng, p.edge if placement == "beside" else p.edge_across)
-    wall = lay.half_width  # the hazard stops at the wall face
     if kind == "drop-off":
         s0, s1 = s - float(rng.uniform(1.0, 2.0)), s + float(rng.uniform(0.8, 1.8))
         width = float(rng.uniform(0.6, 1.2))
@@ -314,7 +318,7 @@ def _hazard(rng: np.random.Generator, p: TwoPerceptionParams, lay: _Layout, kind
     far = min(e + width, wall - 0.02)
     if far - e < 0.1:
         return None
-    verts = lay.leg.box(s0, s1, *sorted((side * e, side * far)))
+    verts = leg.box(s0, s1, *sorted((side * e, side * far)))
     if kind == "kerb":
         return {"type": "polygon", "vertices": verts, "perceived_by_human": True,
                 "height": _u(rng, p.kerb_height)}
@@ -322,36 +326,75 @@ def _hazard(rng: np.random.Generator, p: TwoPerceptionParams, lay: _Layout, kind
             "depth": _DEPTH[kind]}
 
 
-def _draw(rng: np.random.Generator, p: TwoPerceptionParams) -> tuple[dict[str, Any], str] | None:
-    """One draft: (the parts of the scenario document, its description), or None."""
-    layout = _pick(rng, p.layout, LAYOUTS)
-    kind = _pick(rng, p.hazard, HAZARDS)
-    placement = _pick(rng, p.placement, ("beside", "across"))
-    side = {"left": 1.0, "right": -1.0}.get(_pick(rng, p.side, ("left", "right")), 1.0)
-    lay = _corner(rng, p) if layout == "L" else _straight(rng, p, layout)
+@dataclass(frozen=True)
+class Pair:
+    """A laser-only box and a person-only hazard beside its nearer detour, and the person.
+
+    Attributes
+    ----------
+    obstacles : list of dict
+        ``laser_box1`` and ``human_<kind>1`` as scenario obstacles.
+    human : dict
+        The person's ``lookahead``, ``avoid_turn``, ``avoid_distance``, ``avoid_margin``
+        (their ``dangers`` are the hazard's outline, set when the scene is finished).
+    text : str
+        What was drawn, for a description.
+    """
+
+    obstacles: list[dict[str, Any]]
+    human: dict[str, float]
+    text: str
+
+
+def draw_pair(rng: np.random.Generator, p: TwoPerceptionParams, leg: Leg, s: float,
+              wall: float, kind: str, placement: str, side: float) -> Pair | None:
+    """The box at ``s`` along ``leg`` leaning away from ``side``, the hazard on ``side``.
+
+    ``side`` is +1 (the hazard left of the leg) or -1; ``wall`` the corridor's half width
+    (inf on open floor). None if the hazard does not fit between the line and the wall.
+    """
     a, b = (float(v) for v in rng.uniform(*p.obstacle_size, size=2))
     off = _u(rng, p.obstacle_offset)
-    box = lay.leg.box(lay.s_obstacle - 0.5 * a, lay.s_obstacle + 0.5 * a,
-                      -side * off - 0.5 * b, -side * off + 0.5 * b)
-    hazard = _hazard(rng, p, lay, kind, placement, side, 0.5 * a)
+    box = leg.box(s - 0.5 * a, s + 0.5 * a, -side * off - 0.5 * b, -side * off + 0.5 * b)
+    hazard = _hazard(rng, p, leg, s, wall, kind, placement, side, 0.5 * a)
     if hazard is None:
         return None
-    obstacles = [*lay.obstacles,
-                 {"id": "laser_box1", "type": "polygon", "vertices": box, "height": _TALL,
+    obstacles = [{"id": "laser_box1", "type": "polygon", "vertices": box, "height": _TALL,
                   "perceived_by_human": False},
                  {"id": f"human_{kind.replace('-', '')}1", **hazard}]
     human = {"lookahead": _u(rng, p.lookahead), "avoid_turn": _u(rng, p.avoid_turn),
              "avoid_distance": _u(rng, p.avoid_distance),
              "avoid_margin": _u(rng, p.avoid_margin)}
+    text = (f"a laser-only box {a:.2f} x {b:.2f} m {off:.2f} m "
+            f"{'right' if side > 0 else 'left'} of the person's line, a {kind} only the "
+            f"person sees {placement} the detour on the {'left' if side > 0 else 'right'}; "
+            f"the person reacts with {human['avoid_turn']:.2f} of full turn, watching "
+            f"{human['avoid_distance']:.2f} m ahead (pursuit look-ahead "
+            f"{human['lookahead']:.2f} m)")
+    return Pair(obstacles, human, text)
+
+
+def draw_choices(rng: np.random.Generator, p: TwoPerceptionParams) -> tuple[str, str, float]:
+    """(hazard kind, placement, side +1 left / -1 right), each drawn where ``any``."""
+    kind = _pick(rng, p.hazard, HAZARDS)
+    placement = _pick(rng, p.placement, ("beside", "across"))
+    side = {"left": 1.0, "right": -1.0}.get(_pick(rng, p.side, ("left", "right")), 1.0)
+    return kind, placement, side
+
+
+def _draw(rng: np.random.Generator, p: TwoPerceptionParams) -> tuple[dict[str, Any], str] | None:
+    """One draft: (the parts of the scenario document, its description), or None."""
+    layout = _pick(rng, p.layout, LAYOUTS)
+    kind, placement, side = draw_choices(rng, p)
+    lay = _corner(rng, p) if layout == "L" else _straight(rng, p, layout)
+    pair = draw_pair(rng, p, lay.leg, lay.s_obstacle, lay.half_width, kind, placement, side)
+    if pair is None:
+        return None
     tags = f"[{layout} {kind} {placement} {'left' if side > 0 else 'right'} {lay.driver}]"
-    desc = (f"Two perceptions {tags}, {lay.what}: a laser-only box {a:.2f} x {b:.2f} m "
-            f"{off:.2f} m {'right' if side > 0 else 'left'} of the person's line, a {kind} "
-            f"only the person sees {placement} the detour on the "
-            f"{'left' if side > 0 else 'right'}; the person reacts with "
-            f"{human['avoid_turn']:.2f} of full turn, watching {human['avoid_distance']:.2f} m "
-            f"ahead (pursuit look-ahead {human['lookahead']:.2f} m)")
-    return {"start": lay.start, "goal": lay.goal, "route": lay.route, "obstacles": obstacles,
-            "human": human, "layout": layout}, desc
+    desc = f"Two perceptions {tags}, {lay.what}: {pair.text}"
+    return {"start": lay.start, "goal": lay.goal, "route": lay.route,
+            "obstacles": [*lay.obstacles, *pair.obstacles], "human": pair.human,
+            "layout": layout}, desc
 
 
 def scene_tags(scenario: Scenario) -> dict[str, str]:

@@ -24,7 +24,11 @@ from typing import Any
 import numpy as np
 
 from mpcshare.analysis import alpha_total_variation
+from mpcshare.generate.two_perception import Leg, TwoPerceptionParams, draw_choices, draw_pair
+from mpcshare.scenario import scenario_from_dict
 from mpcshare.sweep.study import wilson_interval
+from mpcshare.world.route import RouteParams, route_clearance
+from mpcshare.world.world import World
 
 #: A freeze: less than this displacement in [m] over FREEZE_S, away from the goal.
 FREEZE_DISTANCE = 0.05
@@ -141,3 +145,75 @@ def group_stats(trials: Sequence[dict[str, Any]]) -> dict[str, Any]:
         v = [t[key] for t in trials if t[key] is not None and math.isfinite(t[key])]
         out[key] = float(np.mean(v)) if v else math.nan
     return out
+
+
+def _clearance_at(planner: Any, xy: Sequence[float]) -> float:
+    """The planner's clearance [m] at a world point (0 off the map)."""
+    r, c = planner.cell(xy)
+    rows, cols = planner.clear.shape
+    if not (0 <= r < rows and 0 <= c < cols):
+        return 0.0
+    return float(planner.clear[r, c])
+
+
+def _along(pts: np.ndarray, cum: np.ndarray, s: float) -> np.ndarray:
+    """The point [m] at arc length ``s`` along the polyline ``pts`` (cumulative ``cum``)."""
+    i = int(np.clip(np.searchsorted(cum, s) - 1, 0, len(pts) - 2))
+    t = (s - cum[i]) / max(cum[i + 1] - cum[i], 1e-12)
+    return pts[i] + t * (pts[i + 1] - pts[i])
+
+
+def place_pair(rng: np.random.Generator, planner: Any, platform: Any,
+               start: Sequence[float], route: Sequence[Sequence[float]],
+               params: Any = None, tries: int = 30) -> dict[str, Any] | None:
+    """A laser-only box on a building route and a person-only hazard beside its detour.
+
+    The pair of :func:`mpcshare.generate.two_perception.draw_pair` (the box leaning away
+    from the hazard, the hazard on the nearer detour's side) is put on a straight stretch of
+    the route (every route point within 1.2 m either side within 0.15 m of the local line),
+    in its middle 30-70 % and at least 2 m from both ends, where the map leaves room for a
+    detour on the side away from the hazard (the planner's clearance at least the half width
+    plus 0.1 m, 0.75 m off the line, over 1.2 m along). The person's route must keep 0.1 m
+    from the hazard (:func:`mpcshare.world.route.route_clearance`). Randomness from ``rng``.
+
+    Returns
+    -------
+    dict or None
+        ``obstacles`` (the two scenario dicts), ``human`` (``dangers`` and the reaction's
+        parameters), ``text``; None if no place passes in ``tries`` draws.
+    """
+    p = params or TwoPerceptionParams()
+    pts = np.vstack([np.asarray(start[:2], dtype=float), np.asarray(route, dtype=float)])
+    cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+    total = float(cum[-1])
+    lo, hi = max(0.3 * total, 2.0), min(0.7 * total, total - 2.0)
+    hw = 0.5 * platform.width
+    for _ in range(tries):
+        if hi <= lo:
+            return None
+        s = float(rng.uniform(lo, hi))
+        a, b = _along(pts, cum, s - 1.2), _along(pts, cum, s + 1.2)
+        heading = math.atan2(b[1] - a[1], b[0] - a[0])
+        n = np.array([-math.sin(heading), math.cos(heading)])
+        near = pts[(cum >= s - 1.2) & (cum <= s + 1.2)]
+        if near.size and np.max(np.abs((near - a) @ n)) > 0.15:
+            continue
+        kind, placement, side = draw_choices(rng, p)
+        mid = _along(pts, cum, s)
+        leg = Leg(float(mid[0]), float(mid[1]), heading)
+        room = [leg.at(ds, -side * 0.75) for ds in (-0.6, 0.0, 0.6)]
+        if min(_clearance_at(planner, xy) for xy in room) < hw + 0.1:
+            continue
+        pair = draw_pair(rng, p, leg, 0.0, math.inf, kind, placement, side)
+        if pair is None:
+            continue
+        hazard = pair.obstacles[1]
+        sc = scenario_from_dict({"name": "draft", "goal": [0.0, 0.0, 0.0],
+                                 "obstacles": [hazard]})
+        if route_clearance(World(sc.obstacles), platform, start, route,
+                           RouteParams(clearance=0.1)) < 0.1:
+            continue
+        human = {**pair.human, "dangers": [hazard["vertices"]]}
+        return {"obstacles": pair.obstacles, "human": human,
+                "text": f"at {s:.1f} m of {total:.1f} m: {pair.text}"}
+    return None

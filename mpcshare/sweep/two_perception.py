@@ -30,7 +30,8 @@ import numpy as np
 
 from mpcshare.analysis import outcome_rate
 
-__all__ = ["HUMAN", "OUTCOMES", "failed_scenes", "outcome_cell", "outcome_of", "scene_trials"]
+__all__ = ["HUMAN", "OUTCOMES", "failed_scenes", "outcome_cell", "outcome_of", "paired_falls",
+           "scene_trials"]
 
 #: The series of the person alone in the whole world.
 HUMAN = "human alone"
@@ -136,3 +137,42 @@ def _natural(name: str) -> tuple:
     """Sort key: ``x-2`` before ``x-10``."""
     head, _, tail = name.rpartition("-")
     return (head, int(tail)) if tail.isdigit() else (name, 0)
+
+
+def paired_falls(trials: Sequence[dict[str, Any]], alone: dict[Any, dict[str, Any]],
+                 key: str = "seed") -> dict[str, Any]:
+    """Falls of a scheme against the person alone in their own world, draw by draw.
+
+    Parameters
+    ----------
+    trials : sequence of dict
+        One scheme's rows, each with ``key`` naming its draw.
+    alone : dict
+        ``{draw: row}`` of the person alone in their own world (without what only the
+        laser sees) on the same draws.
+
+    Returns
+    -------
+    dict
+        ``goal``, ``collision``, ``fall`` (Rates as dicts over all the trials); ``falls``
+        the draws where the scheme fell; ``falls_alone_passes`` those of them where the
+        person alone did not fall (the assistance took them in); ``hits`` {id: count} of
+        collisions.
+    """
+    trials = list(trials)
+    falls = sorted(t[key] for t in trials if t["termination"] == "fall")
+    hits: dict[str, int] = defaultdict(int)
+    for t in trials:
+        if t["termination"] == "collision":
+            hits[str(t.get("hit"))] += 1
+    return {
+        "n": len(trials),
+        "goal": dataclasses.asdict(outcome_rate(trials, outcome="reached_goal")),
+        "collision": dataclasses.asdict(outcome_rate(trials, outcome="collided")),
+        "fall": dataclasses.asdict(outcome_rate(trials, outcome="fell")),
+        "falls": falls,
+        "falls_alone_passes": [d for d in falls
+                               if d in alone and alone[d]["termination"] != "fall"],
+        "hits": dict(sorted(hits.items())),
+        "other": sorted({t["termination"] for t in trials} - {"goal", "collision", "fall"}),
+    }

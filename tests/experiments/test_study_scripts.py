@@ -88,3 +88,26 @@ def test_buildings_says_so_in_one_line_without_the_recordings(tmp_path, monkeypa
     err = capsys.readouterr().err
     assert err.startswith("study_buildings: skipped: ") and err.count("\n") == 1
     assert not (tmp_path / "figs").exists()
+
+
+def test_two_perception_writes_fragment_figure_targets_and_failed_scenes(quick_run,
+                                                                         check_outputs):
+    out, res = quick_run("two_perception")
+    text = check_outputs(out, "two-perception")
+    assert res["report"].failed == 0 and res["report"].run == res["report"].total > 0
+    # 2 scenes: every scheme, the person alone twice (own world: the passable count).
+    assert res["report"].total == 2 * (len(res["schemes"]) + 2)
+    assert len(res["passable"]) == 2
+    assert f"Targets, `{res['schemes'][-1]}`" in text and "Wilson" in text
+    for s, trials in res["trials"].items():  # every scene not at the goal is named
+        for t in trials:
+            assert (t["scene"] in text) or t["termination"] == "goal", (s, t["scene"])
+
+
+def test_limitation_pairs_every_scheme_with_the_person_alone(quick_run):
+    out, res = quick_run("limitation")
+    text = (out / "studies" / "limitation.md").read_text()
+    assert "QUICK" in text and "|---|" in text
+    cells = res["cells"]
+    assert cells["human alone, own world"]["n"] == 2 and "paper" in cells
+    assert all(c["n"] == 2 for c in cells.values())

@@ -94,3 +94,41 @@ def test_group_stats_wilson_intervals():
     assert (s["success"], s["collision"], s["n"]) == (7, 3, 10)
     lo, hi = s["success_ci"]
     assert lo < 0.7 < hi and lo == pytest.approx(0.3968, abs=1e-3)
+
+
+def corridor_plan(tmp_path: Path, width: float) -> Path:
+    """A 12 m corridor ``width`` wide (walls 0.1 m), along x from 0 at y in [-w/2, w/2]."""
+    rows = int(round((width + 0.4) / 0.05))
+    occ = np.zeros((rows, 250), dtype=bool)
+    wall = 2
+    occ[:wall + 2, :] = occ[-wall - 2:, :] = True
+    occ[:, :2] = occ[:, -2:] = True
+    path = tmp_path / f"corridor-{width}.yaml"
+    save_map(OccupancyGrid.from_occupied(occ, 0.05, origin=(-0.5, -(width + 0.4) / 2, 0.0)),
+             path)
+    return path
+
+
+def test_a_pair_is_placed_on_the_route_with_room_on_the_other_side(tmp_path):
+    # In a 2.6 m corridor the box stands on the straight route (its centre within 10 cm of
+    # the line), the hazard on one side and at least 0.38 m off the line; in a 1.3 m one
+    # there is no room to pass the box on the side away from the hazard: no place (the room
+    # check removed from place_pair, a pair is placed there: tried).
+    from mpcshare.execution.params import PlatformParams
+    from mpcshare.sweep.buildings import place_pair
+    from mpcshare.world.maps import load_map
+
+    route = [(x, 0.0) for x in np.arange(0.5, 11.01, 0.5)]
+    pl = PlatformParams(width=0.55, length=0.65)
+    wide = GridPlanner(load_map(corridor_plan(tmp_path, 2.6)), GridRouteParams(coarsen=2))
+    for seed in range(4):
+        got = place_pair(np.random.default_rng(seed), wide, pl, (0.0, 0.0, 0.0), route)
+        assert got is not None
+        box, hazard = got["obstacles"]
+        bx, by = np.mean(box["vertices"], axis=0)
+        hy = np.asarray(hazard["vertices"])[:, 1]
+        assert 2.0 <= bx <= 9.0 and 0.01 - 1e-9 <= abs(by) <= 0.1 + 1e-9
+        assert np.all(np.sign(hy) == -np.sign(by)) and np.min(np.abs(hy)) >= 0.38 - 1e-9
+        assert got["human"]["dangers"] == [hazard["vertices"]]
+    narrow = GridPlanner(load_map(corridor_plan(tmp_path, 1.3)), GridRouteParams(coarsen=2))
+    assert place_pair(np.random.default_rng(0), narrow, pl, (0.0, 0.0, 0.0), route) is None
