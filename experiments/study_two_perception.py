@@ -56,7 +56,7 @@ N_SCENES = 300
 SEEDS = (0,)  # the person's tremor realisation; the scenes are the sample
 TREMOR = 0.08  # RMS, fraction of full deflection
 #: The schemes compared: the paper's, its stick fix, the old predictive and the default.
-SCHEMES = tuple(dict.fromkeys(("paper", "paper-stick", "predictive", DEFAULT)))
+SCHEMES = tuple(dict.fromkeys(("paper", "paper-stick", "predictive", "collaborative", DEFAULT)))
 #: The generator's defaults with the tremor on: ``mpcshare generate two-perception --tremor 0.08``.
 PARAMS = TwoPerceptionParams(scene=replace(TwoPerceptionParams().scene, tremor_amplitude=TREMOR))
 METRICS = (("reversals", "direction reversals per run"),
