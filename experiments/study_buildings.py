@@ -54,8 +54,6 @@ BUILDINGS = {
     "aces": "radish_aces-corrected.log.gz",
 }
 N_PAIRS = 20
-#: Every scheme runs every pair (issue 21; issue 16 ran the predictive one on 8 per building).
-N_PREDICTIVE = N_PAIRS
 SEED = 16
 #: The variant with a laser-only box and a person-only hazard placed on each route
 #: (:func:`mpcshare.sweep.buildings.place_pair`), drawn from default_rng([SEED, b, i, 21]).
@@ -152,15 +150,18 @@ def _key(job: dict[str, Any]) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()[:20]
 
 
-def run_cached(jobs: list[dict[str, Any]], store: Path) -> list[dict[str, Any]]:
-    """Run the jobs not in ``store`` (one JSON line per finished trial), in a pool; resumable."""
+def run_cached(jobs: list[dict[str, Any]], store: Path, run: bool = True) -> list[dict[str, Any]]:
+    """Run the jobs not in ``store`` (one JSON line per finished trial), in a pool; resumable.
+
+    ``run=False``: run nothing, return the jobs the store holds (a partial report).
+    """
     done: dict[str, dict[str, Any]] = {}
     if store.exists():
         for line in store.read_text().splitlines():
             if line.strip():
                 r = json.loads(line)
                 done[r["key"]] = r
-    todo = sorted((j for j in jobs if _key(j) not in done), key=_priority)
+    todo = sorted((j for j in jobs if _key(j) not in done), key=_priority) if run else []
     ctx = multiprocessing.get_context("fork")
     from tqdm import tqdm
 
@@ -173,7 +174,7 @@ def run_cached(jobs: list[dict[str, Any]], store: Path) -> list[dict[str, Any]]:
             done[r["key"]] = r
             f.write(json.dumps(r, default=str) + "\n")
             f.flush()
-    return [done[_key(j)] for j in jobs]
+    return [done[_key(j)] for j in jobs if _key(j) in done]
 
 
 def _ci(s: dict[str, Any], key: str) -> str:
@@ -181,8 +182,12 @@ def _ci(s: dict[str, Any], key: str) -> str:
     return f"{s[key]}/{s['n']} ({100 * lo:.0f}-{100 * hi:.0f} %)"
 
 
-def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any] | None:
-    """Run the study; return its groups, or None when the recordings are absent."""
+def main(out_dir: str | Path = "figures", quick: bool = False,
+         run: bool = True) -> dict[str, Any] | None:
+    """Run the study; return its groups, or None when the recordings are absent.
+
+    ``run=False`` (``--report``): write the report from the trials the store holds.
+    """
     t0 = time.perf_counter()
     if not REALDATA.is_dir():
         print(f"study_buildings: skipped: {REALDATA} not found (the Radish logs are read from "
@@ -195,7 +200,8 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     for name, log in BUILDINGS.items():
         maps[name] = building_map(name, REALDATA / log)
         jobs += jobs_for(name, maps[name], n)[0]
-    results = run_cached(jobs, RUNS / ("results-quick.jsonl" if quick else "results.jsonl"))
+    results = run_cached(jobs, RUNS / ("results-quick.jsonl" if quick else "results.jsonl"),
+                         run=run)
     groups = list(dict.fromkeys(r["group"] for r in results))
     rows, stats = [], {}
     for name in BUILDINGS:
@@ -251,15 +257,14 @@ def fragment(rows, groups, stats, n, total, elapsed, route_m, quick) -> str:
         "the world (walls, furniture and whatever else the log saw), the laser is the "
         "simulated LMS200 in it. Schemes: "
         + ", ".join(scheme_groups)
-        + " (every scheme on main when the study ran; the predictive scheme, issue 14's "
-        f"opt-in MPC, on the first {N_PREDICTIVE} pairs of each building only: its trials "
-        "cost 3-5 times the paper scheme's, so the rows 'pairs 0-"
-        f"{N_PREDICTIVE - 1}' compare every group on the same pairs), beside the human "
-        "alone (alpha = 0). "
+        + " (every scheme on main when the study ran, each on every pair; groups ending in "
+        f"'{HAZARDS}' are the variant below), beside the human alone (alpha = 0). "
         "Freeze: 5 s with less than 5 cm of motion away from the goal. Rates with 95 % "
         "Wilson intervals; seed i (tremor, lapses, laser noise) for pair i in every group.",
         "",
-        f"{total} trials; this invocation took {elapsed:.0f} s (`nice -n 10 python "
+        f"{total} trials (a group with fewer than {n} per building had not finished when "
+        "the report was written: the counts are of the trials that ran); this invocation "
+        f"took {elapsed:.0f} s (`nice -n 10 python "
         "experiments/study_buildings.py figures`; maps and the trials' results, resumable, "
         "in `runs/buildings/`).",
         "",
@@ -276,16 +281,6 @@ def fragment(rows, groups, stats, n, total, elapsed, route_m, quick) -> str:
             f" of the trials and collided in {_ci(paper, 'collision')}; the human alone "
             f"reached it in {_ci(human, 'success')} and collided in "
             f"{_ci(human, 'collision')}.",
-            "",
-        ]
-    pred = stats.get((f"first {N_PREDICTIVE}", "predictive scheme"))
-    same = stats.get((f"first {N_PREDICTIVE}", "paper scheme"))
-    if pred and same:
-        lines += [
-            f"On the pairs both ran, the predictive scheme reached the goal in "
-            f"{_ci(pred, 'success')} and collided in {_ci(pred, 'collision')} (the paper "
-            f"scheme: {_ci(same, 'success')} and {_ci(same, 'collision')}), froze in "
-            f"{_ci(pred, 'freeze')} (paper: {_ci(same, 'freeze')}).",
             "",
         ]
     for name in BUILDINGS:
@@ -342,5 +337,6 @@ def hazard_section(results: list[dict[str, Any]], planned: int, quick: bool) -> 
 
 
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else "figures",
-         quick="--quick" in sys.argv)
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    main(args[0] if args else "figures", quick="--quick" in sys.argv,
+         run="--report" not in sys.argv)
