@@ -16,10 +16,11 @@ collisions out of all, with 95 % Wilson intervals; every failed scene named. Sce
 ``runs/scenes/two-perception/``, trials in ``runs/two-perception.sqlite`` (resumable)::
 
     nice -n 10 python experiments/study_two_perception.py figures [--workers N]
-        [--set KEY=VALUE ...] [--name NAME]
+        [--set KEY=VALUE ...] [--name NAME] [--report]
 
 ``--set`` applies to every trial (e.g. ``--set laser.preset=FILE.toml``: the same scenes with
-a fitted laser); ``--name`` writes ``studies/NAME.md`` instead (default ``two-perception``).
+a fitted laser); ``--name`` writes ``studies/NAME.md`` instead (default ``two-perception``);
+``--report`` runs nothing and reports the trials the store holds (a partial count).
 """
 
 from __future__ import annotations
@@ -82,10 +83,11 @@ def sweeps(scenes: list, fixed: dict[str, Any], names: tuple[str, ...]) -> list:
 
 
 def main(out_dir: str | Path = "figures", quick: bool = False, workers: int = WORKERS,
-         overrides: tuple[str, ...] = (), name: str = NAME) -> dict[str, Any]:
+         overrides: tuple[str, ...] = (), name: str = NAME, run: bool = True) -> dict[str, Any]:
     """Run the study; write ``studies/NAME.md`` and ``studies/NAME.png``.
 
     Quick: 2 scenes, a 20 s timeout, serially, into a temporary store and scene folder.
+    ``run=False`` (``--report``): report the trials the store holds, run none.
     Returns ``cells`` ({(group, series): stats}, group ``all`` pooled), ``passable``,
     ``trials`` ({series: rows}), ``markdown``, ``figure``, ``report``.
     """
@@ -103,7 +105,8 @@ def main(out_dir: str | Path = "figures", quick: bool = False, workers: int = WO
         store = Path(tmp) / f"{NAME}.sqlite" if quick else RUNS / f"{NAME}.sqlite"
         scenes = write_scenes(scene_dir, KIND, n, SEED, PARAMS)
         layout = {s.name: scene_tags(load_scenario(s.path)).get("layout", "?") for s in scenes}
-        rows, rep = run_sweeps(sweeps(scenes, fixed, names), store, 1 if quick else workers)
+        rows, rep = run_sweeps(sweeps(scenes, fixed, names), store, 1 if quick else workers,
+                               run=run)
         timing = store_timing(rows)
     passable, trials = scene_trials(rows, scenes, group_of=lambda s: layout[s.name])
     groups = sorted(set(layout.values()))
@@ -194,7 +197,10 @@ def fragment(cells, trials, names, groups, passable, n, rep, timing, elapsed, qu
         + f" (`nice -n 10 python experiments/study_two_perception.py figures{over}`; scene "
         f"files `runs/scenes/{NAME}/*.toml`, store `runs/{NAME}.sqlite`).",
         "",
-        f"Passable: {sum(passable.values())} of {len(passable)} scenes.",
+        (f"**Partial**: {rep.run + rep.skipped} of {rep.total} trials had run when this was "
+         "written; every count below is of those. " if rep.run + rep.skipped < rep.total
+         else "")
+        + f"Passable: {sum(passable.values())} of {len(passable)} scenes.",
         "",
     ]
     for s in names:
@@ -228,6 +234,8 @@ def _args(argv: list[str]) -> dict[str, Any]:
             out["workers"] = int(next(it))
         elif a == "--quick":
             out["quick"] = True
+        elif a == "--report":
+            out["run"] = False
         else:
             rest.append(a)
     out["overrides"] = tuple(out["overrides"])

@@ -11,6 +11,8 @@ scene's own bytes; :func:`scene_sweep` makes the spec of one scene file; and
 from __future__ import annotations
 
 import concurrent.futures as cf
+import hashlib
+import inspect
 import sys
 import threading
 import time
@@ -61,6 +63,22 @@ def _write_if_changed(path: Path, text: str) -> None:
         atomic_write_text(path, text)
 
 
+#: The folder of the generator's sources (what :func:`_draw_key` hashes).
+_GENERATOR = Path(inspect.getfile(generate)).parent
+
+
+def _draw_key(kind: str, n: int, seed: int, params: Any, prefix: str) -> str:
+    """A hash of what decides a folder of drawn scenes: the arguments and the generator's code.
+
+    The generator's code is every ``.py`` file of the package that draws the scenes (its
+    folder's sources, in name order), so an edit to it draws them again.
+    """
+    h = hashlib.sha256(repr((kind, n, seed, repr(params), prefix)).encode())
+    for f in sorted(_GENERATOR.glob("*.py")):
+        h.update(f.name.encode() + f.read_bytes())
+    return h.hexdigest()
+
+
 def write_scenes(folder: str | Path, kind: str, n: int, seed: int, params: Any = None,
                  prefix: str | None = None) -> list[SceneFile]:
     """Draw ``n`` scenes of one kind and write them as scenario files under ``folder``.
@@ -69,10 +87,22 @@ def write_scenes(folder: str | Path, kind: str, n: int, seed: int, params: Any =
     :func:`~mpcshare.generate.generate_scenes` does), named ``{prefix}-{i}``
     (``prefix`` defaults to ``{kind}-{seed}``) and written to ``{name}.toml``, its person's
     world to ``{name}-human-world.toml``. The same arguments write the same bytes.
+
+    A folder remembers what it was drawn from (``.{prefix}.drawn``: :func:`_draw_key`):
+    when that and every file are unchanged, the scenes are not drawn again (a kind whose
+    check runs the person alone takes minutes for a few hundred).
     """
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
     prefix = prefix or f"{kind}-{seed}"
+    stamp = out / f".{prefix}.drawn"
+    key = _draw_key(kind, n, seed, params, prefix)
+    names = [f"{prefix}-{i}" for i in range(n)]
+    if stamp.is_file() and stamp.read_text() == key and all(
+            (out / f"{m}.toml").is_file() and (out / f"{m}-human-world.toml").is_file()
+            for m in names):
+        return [SceneFile(m, prefix, out / f"{m}.toml", out / f"{m}-human-world.toml")
+                for m in names]
     files = []
     for i, rng in enumerate(np.random.default_rng(seed).spawn(n)):
         sc = generate(kind, rng, params, name=f"{prefix}-{i}")
@@ -80,6 +110,7 @@ def write_scenes(folder: str | Path, kind: str, n: int, seed: int, params: Any =
         _write_if_changed(path, scenario_to_toml(sc))
         _write_if_changed(human_path, scenario_to_toml(human_world(sc)))
         files.append(SceneFile(sc.name, prefix, path, human_path))
+    atomic_write_text(stamp, key)
     return files
 
 
@@ -93,8 +124,11 @@ def scene_sweep(path: str | Path, modes: Sequence[str], seeds: Sequence[int],
 
 
 def run_sweeps(sweeps: Sequence[Sweep], store_path: str | Path, workers: int,
-               trial_fn: Any = None) -> tuple[list[dict[str, Any]], SweepReport]:
+               trial_fn: Any = None, run: bool = True) -> tuple[list[dict[str, Any]], SweepReport]:
     """Run every sweep into one store; return (every ok row of these sweeps, the totals).
+
+    ``run=False``: run nothing, return the rows the store holds (a partial report; the
+    totals count what is missing as neither run nor skipped).
 
     ``workers > 1``: one local process pool for all the sweeps, kept busy by ``workers``
     threads that each run one sweep at a time on it (a sweep of one scene has few trials:
@@ -129,7 +163,9 @@ def run_sweeps(sweeps: Sequence[Sweep], store_path: str | Path, workers: int,
             one(sweep, store, pool)
 
     with bar:
-        if workers > 1:
+        if not run:
+            total.total = sum(len(sw.trials()) for sw in sweeps)
+        elif workers > 1:
             with process_pool(workers, ["mpcshare.runner"]) as (pool, _slots), \
                     cf.ThreadPoolExecutor(workers) as threads:
                 for fut in [threads.submit(in_thread, sw, pool) for sw in sweeps]:
@@ -143,5 +179,7 @@ def run_sweeps(sweeps: Sequence[Sweep], store_path: str | Path, workers: int,
         for sweep in sweeps:
             named = sweep if trial_fn is None else sweep.with_trial(trial_fn_name(trial_fn))
             rows.extend(r for r in store.rows(named.spec_hash) if r["status"] == "ok")
+    if not run:
+        total.skipped = len(rows)
     total.wall_time_s = time.perf_counter() - t0
     return rows, total
