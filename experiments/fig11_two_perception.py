@@ -23,9 +23,9 @@ from mpcshare.schemes import DEFAULT, scheme_names
 
 #: The study's draws (experiments/study_two_perception.py): seed 21, tremor 0.08.
 SEED, TREMOR = 21, 0.08
-#: The scene drawn: scene i of seed 21. Declared from the paper scheme's run (the laser's
-#: detour toward the hazard: it falls in), not from the outcome of the schemes compared.
-SCENE = 3
+#: The scene drawn: scene 7 of seed 21. Chosen from the old schemes' runs in the study (the
+#: laser's detour leads into the hole: paper and predictive fall), not from the new scheme's.
+SCENE = 7
 SCHEMES = ("paper", "paper-stick", "predictive", "collaborative", DEFAULT)
 
 
