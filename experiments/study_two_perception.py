@@ -16,11 +16,12 @@ collisions out of all, with 95 % Wilson intervals; every failed scene named. Sce
 ``runs/scenes/two-perception/``, trials in ``runs/two-perception.sqlite`` (resumable)::
 
     nice -n 10 python experiments/study_two_perception.py figures [--workers N]
-        [--set KEY=VALUE ...] [--name NAME] [--report]
+        [--set KEY=VALUE ...] [--name NAME] [--report] [--schemes A,B]
 
 ``--set`` applies to every trial (e.g. ``--set laser.preset=FILE.toml``: the same scenes with
 a fitted laser); ``--name`` writes ``studies/NAME.md`` instead (default ``two-perception``);
-``--report`` runs nothing and reports the trials the store holds (a partial count).
+``--report`` runs nothing and reports the trials the store holds (a partial count);
+``--schemes A,B`` runs (or reports) those schemes only, into the same store.
 """
 
 from __future__ import annotations
@@ -83,18 +84,20 @@ def sweeps(scenes: list, fixed: dict[str, Any], names: tuple[str, ...]) -> list:
 
 
 def main(out_dir: str | Path = "figures", quick: bool = False, workers: int = WORKERS,
-         overrides: tuple[str, ...] = (), name: str = NAME, run: bool = True) -> dict[str, Any]:
+         overrides: tuple[str, ...] = (), name: str = NAME, run: bool = True,
+         only: tuple[str, ...] | None = None) -> dict[str, Any]:
     """Run the study; write ``studies/NAME.md`` and ``studies/NAME.png``.
 
     Quick: 2 scenes, a 20 s timeout, serially, into a temporary store and scene folder.
-    ``run=False`` (``--report``): report the trials the store holds, run none.
+    ``run=False`` (``--report``): report the trials the store holds, run none. ``only``
+    (``--schemes A,B``): these schemes only (the same store: a later full run skips them).
     Returns ``cells`` ({(group, series): stats}, group ``all`` pooled), ``passable``,
     ``trials`` ({series: rows}), ``markdown``, ``figure``, ``report``.
     """
     t0 = time.perf_counter()
     out = Path(out_dir) / "studies"
     out.mkdir(parents=True, exist_ok=True)
-    names = schemes()
+    names = tuple(s for s in schemes() if only is None or s in only)
     n = 2 if quick else N_SCENES
     fixed: dict[str, Any] = {k.strip(): parse_value(v.strip())
                              for k, v in (o.split("=", 1) for o in overrides)}
@@ -236,6 +239,8 @@ def _args(argv: list[str]) -> dict[str, Any]:
             out["quick"] = True
         elif a == "--report":
             out["run"] = False
+        elif a == "--schemes":
+            out["only"] = tuple(next(it).split(","))
         else:
             rest.append(a)
     out["overrides"] = tuple(out["overrides"])

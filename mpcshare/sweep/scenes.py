@@ -163,8 +163,14 @@ def run_sweeps(sweeps: Sequence[Sweep], store_path: str | Path, workers: int,
             one(sweep, store, pool)
 
     with bar:
-        if not run:
-            total.total = sum(len(sw.trials()) for sw in sweeps)
+        if not run:  # register the specs (so their rows are found), run nothing
+            with Store(path) as store:
+                for sweep in sweeps:
+                    named = sweep if trial_fn is None else sweep.with_trial(
+                        trial_fn_name(trial_fn))
+                    trials = named.trials()
+                    store.add_spec(named, trials)
+                    total.total += len(trials)
         elif workers > 1:
             with process_pool(workers, ["mpcshare.runner"]) as (pool, _slots), \
                     cf.ThreadPoolExecutor(workers) as threads:
