@@ -67,7 +67,8 @@ MAY_IMPORT: dict[str, tuple[str, ...]] = {
     "runner": ("analysis", "runspec"),
     "assess": ("analysis", "runspec"),
     # the tools
-    "generate": ("scenario",),
+    # (two-perception scenes are kept only if the person alone passes: a run, so runspec)
+    "generate": ("scenario", "runspec"),
     "plotting": ("analysis", "runspec"),
     "sweep": ("runner", "generate"),
     "drive": ("runner",),
