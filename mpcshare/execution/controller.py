@@ -65,6 +65,7 @@ reached (3 cm ahead from rest: 1 cm; 0.1 rad on the spot: 0.056 rad), then settl
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 from mpcshare.execution.params import ControllerParams, PlatformParams
@@ -73,6 +74,8 @@ from mpcshare.execution.plant import UnicycleState, _advance, sinc
 __all__ = ["PositionController"]
 
 _TAU = 2.0 * math.pi
+#: A law: substep i's (v, omega) [m/s, rad/s] from the pose (x, y, theta) reached.
+Command = Callable[[int, float, float, float], tuple[float, float]]
 
 
 class PositionController:
@@ -144,86 +147,89 @@ class PositionController:
         if not T > 0.0:
             raise ValueError(f"T: must be > 0, got {T}")
         law, along, lat, dth = self._plan(state, xs, ys, ths)
-        pl, p = self.platform, self.params
-        n = p.substeps
+        n = self.params.substeps
         h = T / n
+        if law == "tracking":
+            command = self._tracking(state, along, lat, dth, T, h)
+        else:
+            command = self._polar(state, xs, ys)
+        pl = self.platform
         dv, dw = pl.a_max * h, pl.alpha_max * h
         v_max, w_max = pl.v_max, pl.omega_max
         x, y, th, v, w = state.x, state.y, state.theta, state.v, state.omega
         v_sum = w_sum = 0.0
-        if law == "tracking":
-            half = 0.5 * dth
-            v_r = along / (T * sinc(half))
-            w_r = dth / T
-            phi = th + half
-            # Sideways residual of the arc's end, spread linearly over the period [m/s].
-            rvx, rvy = -lat * math.sin(phi) / T, lat * math.cos(phi) / T
-            x0, y0, th0 = x, y, th
-            kx, ky, kth = p.k_x, p.k_y, p.k_theta * abs(v_r)
-            for i in range(n):
-                t = i * h
-                hr = 0.5 * w_r * t
-                chord = sinc(hr, v_r * t)
-                a = th0 + hr
-                th_r = th0 + w_r * t
-                ex_w = x0 + chord * math.cos(a) + rvx * t - x
-                ey_w = y0 + chord * math.sin(a) + rvy * t - y
-                c, s = math.cos(th), math.sin(th)
-                ex = c * ex_w + s * ey_w
-                ey = -s * ex_w + c * ey_w
-                eth = th_r - th
-                vc = v_r * math.cos(eth) + kx * ex
-                wc = w_r + v_r * ky * ey + kth * math.sin(eth)
-                if vc > v_max:
-                    vc = v_max
-                elif vc < -v_max:
-                    vc = -v_max
-                if wc > w_max:
-                    wc = w_max
-                elif wc < -w_max:
-                    wc = -w_max
-                v_sum += vc
-                w_sum += wc
-                x, y, th, v, w = _advance(x, y, th, v, w, vc, wc, h, dv, dw, v_max, w_max)
-                if trajectory is not None:
-                    trajectory.append((x, y, th, v, w))
-        else:
-            alpha0 = math.atan2(ys - y, xs - x) - th
-            flip = math.pi if math.cos(alpha0) < 0.0 else 0.0
-            sign = -1.0 if flip else 1.0
-            krho, kal, tol = p.k_rho, p.k_alpha, p.position_tolerance
-            half_wmax = 0.5 * w_max
-            c_go = math.cos(p.drive_angle)
-            go_scale = 1.0 / (1.0 - c_go)
-            for _ in range(n):
-                ex_w, ey_w = xs - x, ys - y
-                rho = math.hypot(ex_w, ey_w)
-                if rho <= tol:
-                    # At the point: close the remaining distance along the heading only;
-                    # the bearing of a point this near is meaningless.
-                    vc = krho * (math.cos(th) * ex_w + math.sin(th) * ey_w)
-                    wc = 0.0
-                else:
-                    al = math.remainder(math.atan2(ey_w, ex_w) - th - flip, _TAU)
-                    sa = math.sin(al)
-                    ca = math.cos(al)
-                    u = krho * rho * (ca - c_go) * go_scale if ca > c_go else 0.0
-                    drift = abs(u * sa) / rho
-                    if drift > half_wmax:
-                        u *= half_wmax / drift
-                    vc = sign * u
-                    wc = kal * al + u * sa / rho
-                if vc > v_max:
-                    vc = v_max
-                elif vc < -v_max:
-                    vc = -v_max
-                if wc > w_max:
-                    wc = w_max
-                elif wc < -w_max:
-                    wc = -w_max
-                v_sum += vc
-                w_sum += wc
-                x, y, th, v, w = _advance(x, y, th, v, w, vc, wc, h, dv, dw, v_max, w_max)
-                if trajectory is not None:
-                    trajectory.append((x, y, th, v, w))
+        for i in range(n):
+            vc, wc = command(i, x, y, th)
+            if vc > v_max:
+                vc = v_max
+            elif vc < -v_max:
+                vc = -v_max
+            if wc > w_max:
+                wc = w_max
+            elif wc < -w_max:
+                wc = -w_max
+            v_sum += vc
+            w_sum += wc
+            x, y, th, v, w = _advance(x, y, th, v, w, vc, wc, h, dv, dw, v_max, w_max)
+            if trajectory is not None:
+                trajectory.append((x, y, th, v, w))
         return UnicycleState(x, y, th, v, w), v_sum / n, w_sum / n, law
+
+    def _tracking(self, state: UnicycleState, along: float, lat: float, dth: float,
+                  T: float, h: float) -> Command:
+        """Kanayama's law on the moving reference X_r(t): substep i's (v, omega)."""
+        p = self.params
+        half = 0.5 * dth
+        v_r = along / (T * sinc(half))
+        w_r = dth / T
+        x0, y0, th0 = state.x, state.y, state.theta
+        phi = th0 + half
+        # Sideways residual of the arc's end, spread linearly over the period [m/s].
+        rvx, rvy = -lat * math.sin(phi) / T, lat * math.cos(phi) / T
+        kx, ky, kth = p.k_x, p.k_y, p.k_theta * abs(v_r)
+
+        def command(i: int, x: float, y: float, th: float) -> tuple[float, float]:
+            t = i * h
+            hr = 0.5 * w_r * t
+            chord = sinc(hr, v_r * t)
+            a = th0 + hr
+            th_r = th0 + w_r * t
+            ex_w = x0 + chord * math.cos(a) + rvx * t - x
+            ey_w = y0 + chord * math.sin(a) + rvy * t - y
+            c, s = math.cos(th), math.sin(th)
+            ex = c * ex_w + s * ey_w
+            ey = -s * ex_w + c * ey_w
+            eth = th_r - th
+            return (v_r * math.cos(eth) + kx * ex,
+                    w_r + v_r * ky * ey + kth * math.sin(eth))
+
+        return command
+
+    def _polar(self, state: UnicycleState, xs: float, ys: float) -> Command:
+        """The polar law toward the set point's position: substep i's (v, omega)."""
+        p = self.params
+        alpha0 = math.atan2(ys - state.y, xs - state.x) - state.theta
+        flip = math.pi if math.cos(alpha0) < 0.0 else 0.0
+        sign = -1.0 if flip else 1.0
+        krho, kal, tol = p.k_rho, p.k_alpha, p.position_tolerance
+        half_wmax = 0.5 * self.platform.omega_max
+        c_go = math.cos(p.drive_angle)
+        go_scale = 1.0 / (1.0 - c_go)
+
+        def command(i: int, x: float, y: float, th: float) -> tuple[float, float]:
+            ex_w, ey_w = xs - x, ys - y
+            rho = math.hypot(ex_w, ey_w)
+            if rho <= tol:
+                # At the point: close the remaining distance along the heading only;
+                # the bearing of a point this near is meaningless.
+                return krho * (math.cos(th) * ex_w + math.sin(th) * ey_w), 0.0
+            al = math.remainder(math.atan2(ey_w, ex_w) - th - flip, _TAU)
+            sa = math.sin(al)
+            ca = math.cos(al)
+            u = krho * rho * (ca - c_go) * go_scale if ca > c_go else 0.0
+            drift = abs(u * sa) / rho
+            if drift > half_wmax:
+                u *= half_wmax / drift
+            return sign * u, kal * al + u * sa / rho
+
+        return command
