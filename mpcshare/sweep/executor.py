@@ -27,7 +27,7 @@ from typing import Any
 from mpcshare.errors import InputError
 from mpcshare.runspec import RunSpec
 from mpcshare.sweep.spec import Sweep, Trial
-from mpcshare.sweep.store import Store, claim_owner, provenance, utc_now
+from mpcshare.sweep.store import Provenance, Store, claim_owner, provenance, utc_now
 from mpcshare.sweep.trialfn import TrialFn, resolve_trial_fn, trial_fn_name
 
 #: Seconds between looks at trials another sweep on the same store holds.
@@ -338,15 +338,7 @@ def run_sweep(
         Counts and the failures; if a worker died, ``broken`` and ``in_flight``.
     """
     t0 = time.perf_counter()
-    if trial_fn is None:
-        try:
-            fn = resolve_trial_fn(sweep.trial)
-        except (ImportError, AttributeError, TypeError) as e:
-            raise InputError(sweep.source, "trial",
-                             f"cannot import the trial function {sweep.trial}: {e}") from None
-    else:
-        fn = trial_fn
-        sweep = sweep.with_trial(trial_fn_name(fn))
+    sweep, fn = _trial_function(sweep, trial_fn)
     trials = sweep.trials()
     prov = provenance()
     store.add_spec(sweep, trials)
@@ -356,48 +348,19 @@ def run_sweep(
     todo = [t for t in trials if t.key not in done and t.key not in excluded
             and (only is None or t.key in only)]
     report = SweepReport(total=len(trials), skipped=skipped)
-    by_key = {t.key: t for t in todo}
-
-    def commit(res: TrialResult) -> None:
-        trial = by_key[res.key]
-        store.record(trial, sweep, prov, summary=res.summary, error=res.error,
-                     traceback=res.traceback, started=res.started, finished=res.finished,
-                     worker=res.worker)
-        report.run += 1
-        if res.error is not None:
-            report.failed += 1
-            report.failures.append((trial, res.error))
-        bar.update(1)
-        if report.failed:
-            bar.set_postfix(failed=report.failed, refresh=False)
-
-    owner, since = claim_owner(), utc_now()
-    busy: list[Trial] = []
-
-    def claimed(trials: list[Trial]) -> Iterator[Trial]:
-        # Each trial is claimed as it is about to be submitted, so two sweeps on one store
-        # share the work; one held by another live sweep is left for later.
-        for t in trials:
-            state = store.claim(t.key, owner, since)
-            if state == "mine":
-                yield t
-            elif state == "done":
-                report.elsewhere += 1
-                bar.update(1)
-            else:
-                busy.append(t)
-
-    bar = _progress_bar(len(todo), progress)
+    run = _SweepRun(sweep, store, report, {t.key: t for t in todo}, prov, claim_owner(),
+                    utc_now(), _progress_bar(len(todo), progress))
     try:
         batch = todo
         while batch:
-            busy.clear()
+            run.busy.clear()
             if executor is None:
-                for t in claimed(batch):
-                    commit(execute_trial(fn, t.key, t.run_spec()))
+                for t in run.claimed(batch):
+                    run.commit(execute_trial(fn, t.key, t.run_spec()))
             else:
-                _run_on(executor, fn, claimed(batch), commit, max_in_flight or len(todo) or 1)
-            batch = list(busy)
+                _run_on(executor, fn, run.claimed(batch), run.commit,
+                        max_in_flight or len(todo) or 1)
+            batch = list(run.busy)
             if batch:  # held by another sweep: wait for it to finish them (or to die)
                 time.sleep(CLAIM_POLL_S)
     except _Broken as e:
@@ -406,12 +369,68 @@ def run_sweep(
         report.broken = str(e)
         report.in_flight = e.in_flight
     finally:
-        bar.close()
+        run.bar.close()
         with contextlib.suppress(InputError):
-            store.release(owner)
+            store.release(run.owner)
         report.not_run = len(todo) - report.run - report.elsewhere
         report.wall_time_s = time.perf_counter() - t0
     return report
+
+
+def _trial_function(sweep: Sweep, trial_fn: TrialFn | None) -> tuple[Sweep, TrialFn]:
+    """The sweep's trial function (the spec's ``trial``), or the one given and named in it."""
+    if trial_fn is None:
+        try:
+            return sweep, resolve_trial_fn(sweep.trial)
+        except (ImportError, AttributeError, TypeError) as e:
+            raise InputError(sweep.source, "trial",
+                             f"cannot import the trial function {sweep.trial}: {e}") from None
+    return sweep.with_trial(trial_fn_name(trial_fn)), trial_fn
+
+
+@dataclass
+class _SweepRun:
+    """One sweep's run on its store: claiming trials, committing results, counting both."""
+
+    sweep: Sweep
+    store: Store
+    report: SweepReport
+    by_key: dict[str, Trial]
+    prov: Provenance
+    owner: str
+    since: str
+    bar: Any
+    busy: list[Trial] = field(default_factory=list)
+
+    def commit(self, res: TrialResult) -> None:
+        """Record one result, count it, and move the bar."""
+        trial, report = self.by_key[res.key], self.report
+        self.store.record(trial, self.sweep, self.prov, summary=res.summary, error=res.error,
+                          traceback=res.traceback, started=res.started,
+                          finished=res.finished, worker=res.worker)
+        report.run += 1
+        if res.error is not None:
+            report.failed += 1
+            report.failures.append((trial, res.error))
+        self.bar.update(1)
+        if report.failed:
+            self.bar.set_postfix(failed=report.failed, refresh=False)
+
+    def claimed(self, trials: list[Trial]) -> Iterator[Trial]:
+        """The trials this sweep claims, each as it is about to be submitted.
+
+        So two sweeps on one store share the work; one held by another live sweep is left
+        for later (:attr:`busy`), one finished elsewhere is counted.
+        """
+        for t in trials:
+            state = self.store.claim(t.key, self.owner, self.since)
+            if state == "mine":
+                yield t
+            elif state == "done":
+                self.report.elsewhere += 1
+                self.bar.update(1)
+            else:
+                self.busy.append(t)
 
 
 class _Broken(Exception):
