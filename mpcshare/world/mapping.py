@@ -148,6 +148,43 @@ def build_map(
     """
     if not len(scans):
         raise ValueError("scans: need at least one scan")
+    g = _grid(scans, params)
+    hits = np.zeros(g.ncell, dtype=np.int64)
+    passes = np.zeros(g.ncell, dtype=np.int64)
+    if batch <= 0:  # a batch's masks take about 16 M cells
+        batch = max(1, 16_000_000 // g.ncell)
+    for b0 in range(0, len(scans), batch):
+        chunk = scans[b0:b0 + batch]
+        beams = _beams(chunk, b0, params)
+        if beams is not None:
+            hmask, fmask = _marked_cells(g, beams, len(chunk), b0)
+            passes += fmask.reshape(len(chunk), g.ncell).sum(axis=0)
+            hits += hmask.reshape(len(chunk), g.ncell).sum(axis=0)
+        if progress is not None:
+            progress(len(chunk))
+    lo = hits * _logit(params.p_hit) + passes * _logit(params.p_miss)
+    shape = (g.rows, g.cols)
+    return LogOddsMap(lo.reshape(shape), hits.reshape(shape), passes.reshape(shape), g.res,
+                      (g.ox, g.oy, 0.0), params)
+
+
+@dataclass(frozen=True)
+class _Grid:
+    """The map's cells: origin (ox, oy) [m], resolution [m], rows x cols."""
+
+    ox: float
+    oy: float
+    res: float
+    rows: int
+    cols: int
+
+    @property
+    def ncell(self) -> int:
+        return self.rows * self.cols
+
+
+def _grid(scans: Sequence[LaserScan], params: MapParams) -> _Grid:
+    """The grid covering every scanner pose and return, with the margin, on whole cells."""
     res = float(params.resolution)
     x0, y0, x1, y1 = _extent(scans, params.margin)
     ox, oy = math.floor(x0 / res) * res, math.floor(y0 / res) * res
@@ -156,76 +193,87 @@ def build_map(
     if rows * cols > MAX_CELLS:
         raise ValueError(f"resolution: {rows} x {cols} cells is too large a grid (more than "
                          f"{MAX_CELLS}); use a coarser resolution")
-    ncell = rows * cols
-    hits = np.zeros(ncell, dtype=np.int64)
-    passes = np.zeros(ncell, dtype=np.int64)
+    return _Grid(ox, oy, res, rows, cols)
+
+
+@dataclass(frozen=True)
+class _Beams:
+    """A batch's beams: scanner (x, y) [m], world angle [rad], length [m], hit, scan index."""
+
+    x: np.ndarray
+    y: np.ndarray
+    angle: np.ndarray
+    range: np.ndarray
+    hit: np.ndarray
+    scan: np.ndarray
+
+
+def _beams(chunk: Sequence[LaserScan], b0: int, params: MapParams) -> _Beams | None:
+    """The beams that update the map: returns (hits), and no-returns cleared to range_max.
+
+    None when no scan of the batch has one.
+    """
+    sx, sy, ang, rng, hit, sid = [], [], [], [], [], []
+    for j, s in enumerate(chunk):
+        r = np.asarray(s.ranges, dtype=float)
+        ok = s.valid()
+        clear = np.isposinf(r)
+        use = ok | clear
+        if not np.count_nonzero(use):
+            continue
+        a = s.angles[use] + s.pose[2]
+        rr = r[use].copy()
+        rmax = s.range_max if params.max_clear is None else min(s.range_max,
+                                                               params.max_clear)
+        rr[~ok[use]] = rmax
+        sx.append(np.full(len(a), s.pose[0]))
+        sy.append(np.full(len(a), s.pose[1]))
+        ang.append(a)
+        rng.append(rr)
+        hit.append(ok[use])
+        sid.append(np.full(len(a), b0 + j, dtype=np.int64))
+    if not ang:
+        return None
+    return _Beams(np.concatenate(sx), np.concatenate(sy), np.concatenate(ang),
+                  np.concatenate(rng), np.concatenate(hit), np.concatenate(sid))
+
+
+def _marked_cells(g: _Grid, beams: _Beams, n_scans: int, b0: int
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """(hit, passed) masks of (n_scans * ncell,) cells: each scan marks a cell at most once.
+
+    Hit cells, then the cells the beams cross short of them (sampled every half cell);
+    a hit wins its scan.
+    """
+    res, rows, cols, ncell = g.res, g.rows, g.cols, g.ncell
+    bx, by = beams.x - g.ox, beams.y - g.oy
+    a, r, is_hit = beams.angle, beams.range, beams.hit
     w, h = cols * res, rows * res
     step = res / 2.0
-    if batch <= 0:  # a batch's masks take about 16 M cells
-        batch = max(1, 16_000_000 // ncell)
-    for b0 in range(0, len(scans), batch):
-        chunk = scans[b0:b0 + batch]
-        sx, sy, ang, rng, hit, sid = [], [], [], [], [], []
-        for j, s in enumerate(chunk):
-            r = np.asarray(s.ranges, dtype=float)
-            ok = s.valid()
-            clear = np.isposinf(r)
-            use = ok | clear
-            if not np.count_nonzero(use):
-                continue
-            a = s.angles[use] + s.pose[2]
-            rr = r[use].copy()
-            rmax = s.range_max if params.max_clear is None else min(s.range_max,
-                                                                   params.max_clear)
-            rr[~ok[use]] = rmax
-            sx.append(np.full(len(a), s.pose[0]))
-            sy.append(np.full(len(a), s.pose[1]))
-            ang.append(a)
-            rng.append(rr)
-            hit.append(ok[use])
-            sid.append(np.full(len(a), b0 + j, dtype=np.int64))
-        if not ang:
-            if progress is not None:
-                progress(len(chunk))
-            continue
-        bx, by = np.concatenate(sx) - ox, np.concatenate(sy) - oy
-        a = np.concatenate(ang)
-        r = np.concatenate(rng)
-        is_hit = np.concatenate(hit)
-        scan_id = np.concatenate(sid)
-        dx, dy = np.cos(a), np.sin(a)
-        # Clip each beam to the grid (slab method; the scanner is inside the grid).
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tx = np.where(dx > 0, (w - bx) / dx, np.where(dx < 0, -bx / dx, np.inf))
-            ty = np.where(dy > 0, (h - by) / dy, np.where(dy < 0, -by / dy, np.inf))
-        r_free = np.minimum(r, np.minimum(tx, ty) - 1e-9)
-        # Hit cells, then the cells the beams cross short of them: each scan marks a cell
-        # at most once (a dense mask per scan of the batch), and a hit wins its scan.
-        local = scan_id - b0
-        hx, hy = bx + r * dx, by + r * dy
-        hc = np.floor(hx / res).astype(np.int64)
-        hr = np.floor(hy / res).astype(np.int64)
-        inside = is_hit & (hc >= 0) & (hc < cols) & (hr >= 0) & (hr < rows)
-        hcell = np.where(inside, hr * cols + hc, -1)
-        hmask = np.zeros(len(chunk) * ncell, dtype=bool)
-        hmask[local[inside] * ncell + hcell[inside]] = True
-        n = np.maximum(np.ceil(np.maximum(r_free, 0.0) / step).astype(np.int64), 0)
-        total = int(n.sum())
-        fmask = np.zeros(len(chunk) * ncell, dtype=bool)
-        if total:
-            beam = np.repeat(np.arange(len(n)), n)
-            t = (np.arange(total) - np.repeat(np.cumsum(n) - n, n)) * step
-            px, py = bx[beam] + t * dx[beam], by[beam] + t * dy[beam]
-            c = np.minimum(np.floor(px / res).astype(np.int64), cols - 1)
-            rw = np.minimum(np.floor(py / res).astype(np.int64), rows - 1)
-            fmask[local[beam] * ncell + rw * cols + c] = True
-        fmask &= ~hmask
-        passes += fmask.reshape(len(chunk), ncell).sum(axis=0)
-        hits += hmask.reshape(len(chunk), ncell).sum(axis=0)
-        if progress is not None:
-            progress(len(chunk))
-    lo = hits * _logit(params.p_hit) + passes * _logit(params.p_miss)
-    shape = (rows, cols)
-    return LogOddsMap(lo.reshape(shape), hits.reshape(shape), passes.reshape(shape), res,
-                      (ox, oy, 0.0), params)
+    dx, dy = np.cos(a), np.sin(a)
+    # Clip each beam to the grid (slab method; the scanner is inside the grid).
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tx = np.where(dx > 0, (w - bx) / dx, np.where(dx < 0, -bx / dx, np.inf))
+        ty = np.where(dy > 0, (h - by) / dy, np.where(dy < 0, -by / dy, np.inf))
+    r_free = np.minimum(r, np.minimum(tx, ty) - 1e-9)
+    local = beams.scan - b0
+    hx, hy = bx + r * dx, by + r * dy
+    hc = np.floor(hx / res).astype(np.int64)
+    hr = np.floor(hy / res).astype(np.int64)
+    inside = is_hit & (hc >= 0) & (hc < cols) & (hr >= 0) & (hr < rows)
+    hcell = np.where(inside, hr * cols + hc, -1)
+    hmask = np.zeros(n_scans * ncell, dtype=bool)
+    hmask[local[inside] * ncell + hcell[inside]] = True
+    n = np.maximum(np.ceil(np.maximum(r_free, 0.0) / step).astype(np.int64), 0)
+    total = int(n.sum())
+    fmask = np.zeros(n_scans * ncell, dtype=bool)
+    if total:
+        beam = np.repeat(np.arange(len(n)), n)
+        t = (np.arange(total) - np.repeat(np.cumsum(n) - n, n)) * step
+        px, py = bx[beam] + t * dx[beam], by[beam] + t * dy[beam]
+        c = np.minimum(np.floor(px / res).astype(np.int64), cols - 1)
+        rw = np.minimum(np.floor(py / res).astype(np.int64), rows - 1)
+        fmask[local[beam] * ncell + rw * cols + c] = True
+    fmask &= ~hmask
+    return hmask, fmask
 
