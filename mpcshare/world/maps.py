@@ -443,9 +443,32 @@ def load_map(yaml_path: str | Path) -> OccupancyGrid:
     """
     path = Path(yaml_path)
     where = str(yaml_path)
+    f = _map_fields(_read_yaml(path, where), where)
+    img_path = Path(f.image)
+    if not img_path.is_absolute():
+        img_path = path.parent / img_path
+    pixels = _read_image(img_path, where)
+    extent = f.resolution * max(pixels.shape)
+    origin = f.origin
+    if max(abs(origin[0]), abs(origin[1])) + math.sqrt(2) * extent > MAX_COORDINATE:
+        raise InputError(where, "resolution", f"the map ({extent:g} m across from origin "
+                         f"{origin[:2]}) reaches beyond {MAX_COORDINATE:g} m")
+    return OccupancyGrid(
+        pixels=np.flipud(pixels),
+        resolution=f.resolution,
+        origin=(float(origin[0]), float(origin[1]), float(origin[2])),
+        occupied_thresh=f.occupied_thresh,
+        free_thresh=f.free_thresh,
+        negate=bool(f.negate),
+        mode=f.mode,
+    )
+
+
+def _read_yaml(path: Path, where: str) -> dict[str, Any]:
+    """The map YAML's mapping (at most ``MAX_YAML_BYTES``, UTF-8, YAML, a mapping)."""
     try:
-        with path.open("rb") as f:
-            raw = f.read(MAX_YAML_BYTES + 1)
+        with path.open("rb") as fh:
+            raw = fh.read(MAX_YAML_BYTES + 1)
         if len(raw) > MAX_YAML_BYTES:
             raise InputError(where, "(file)", f"larger than {MAX_YAML_BYTES >> 10} KiB: not a "
                              "map YAML file")
@@ -466,7 +489,24 @@ def load_map(yaml_path: str | Path) -> OccupancyGrid:
         raise InputError(where, "(yaml)", f"malformed YAML{at}") from None
     if not isinstance(doc, dict):
         raise InputError(where, "(top)", "a map YAML must be a mapping of keys to values")
+    return doc
 
+
+@dataclass(frozen=True)
+class _MapFields:
+    """A map YAML's keys, checked (see :func:`load_map`)."""
+
+    image: str
+    resolution: float
+    origin: list[float]
+    occupied_thresh: float
+    free_thresh: float
+    negate: int
+    mode: str
+
+
+def _map_fields(doc: dict[str, Any], where: str) -> _MapFields:
+    """Check a map YAML's keys, in the order map_server documents them."""
     if "image" not in doc:
         raise InputError(where, "image", "missing required key")
     image = doc["image"]
@@ -506,24 +546,7 @@ def load_map(yaml_path: str | Path) -> OccupancyGrid:
     mode = doc.get("mode", "trinary")
     if mode not in _MODES:
         raise InputError(where, "mode", f"must be one of {', '.join(_MODES)}, got {mode!r}")
-
-    img_path = Path(image)
-    if not img_path.is_absolute():
-        img_path = path.parent / img_path
-    pixels = _read_image(img_path, where)
-    extent = resolution * max(pixels.shape)
-    if max(abs(origin[0]), abs(origin[1])) + math.sqrt(2) * extent > MAX_COORDINATE:
-        raise InputError(where, "resolution", f"the map ({extent:g} m across from origin "
-                         f"{origin[:2]}) reaches beyond {MAX_COORDINATE:g} m")
-    return OccupancyGrid(
-        pixels=np.flipud(pixels),
-        resolution=resolution,
-        origin=(float(origin[0]), float(origin[1]), float(origin[2])),
-        occupied_thresh=occ_t,
-        free_thresh=free_t,
-        negate=bool(negate),
-        mode=mode,
-    )
+    return _MapFields(image, resolution, origin, occ_t, free_t, negate, mode)
 
 
 # -- writing -------------------------------------------------------------------------------
