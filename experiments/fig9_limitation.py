@@ -20,7 +20,7 @@ import tempfile
 from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -287,58 +287,82 @@ def _mu_text(r: dict[Any, dict[str, Any]]) -> list[str]:
     ]
 
 
-def _section(r: dict[Any, dict[str, Any]], mc: dict[tuple[int, str], dict[str, Any]],
-             ranges: dict[str, tuple[float, float]], draws: list[dict[str, float]],
-             seeds: range, quick: bool,
-             paper: tuple[Any, dict[str, Any]], ours: tuple[Any, dict[str, Any]],
-             clr_res: Any) -> dict[str, Any]:
-    """The README section: claims, text and the Monte Carlo table, from the runs."""
-    (paper_res, paper_s), (ours_res, ours_s) = paper, ours
+class _Counts(NamedTuple):
+    """What the section's claims and text say of the runs."""
+
+    n_mc: int  # Monte Carlo draws
+    n_seeds: int  # seeds of the ablation
+    on_seeds: str  # "seed 0" or "seeds 0-9"
+    abl: dict[str, list[dict[str, Any]]]  # the ablation's rows by setting
+    clr_shift: float  # [m] ours' seed-0 path moved by the clearance constraints, at most
+    falls: list[float]  # avoid_turn of ours' Monte Carlo falls
+    n_coll: int  # ours' Monte Carlo collisions
+    k_paper: int  # Monte Carlo goals, the paper's scheme
+    k_ours: int  # ... and ours
+
+
+def _counts(r: dict[Any, dict[str, Any]], mc: dict[tuple[int, str], dict[str, Any]],
+            draws: list[dict[str, float]], seeds: range, ours_res: Any,
+            clr_res: Any) -> _Counts:
+    """The numbers the section reads from the runs."""
     n_mc = len(draws)
     n_both = min(len(ours_res.records), len(clr_res.records))
     clr_shift = float(np.max(np.hypot(
         ours_res.column("x")[:n_both] - clr_res.column("x")[:n_both],
         ours_res.column("y")[:n_both] - clr_res.column("y")[:n_both]))) if n_both else 0.0
-    abl = {name: [r[("abl", name, s)] for s in seeds] for name, _ in ABLATION}
     n_seeds = len(seeds)
-    on_seeds = "seed 0" if n_seeds == 1 else f"seeds 0-{n_seeds - 1}"
+    return _Counts(
+        n_mc=n_mc, n_seeds=n_seeds,
+        on_seeds="seed 0" if n_seeds == 1 else f"seeds 0-{n_seeds - 1}",
+        abl={name: [r[("abl", name, s)] for s in seeds] for name, _ in ABLATION},
+        clr_shift=clr_shift,
+        falls=[draws[i]["avoid_turn"] for i in range(n_mc)
+               if mc[(i, "ours")]["termination"] == "fall"],
+        n_coll=sum(mc[(i, "ours")]["termination"] == "collision" for i in range(n_mc)),
+        k_paper=_goals(mc[(i, "paper")] for i in range(n_mc)),
+        k_ours=_goals(mc[(i, "ours")] for i in range(n_mc)),
+    )
 
-    falls = [draws[i]["avoid_turn"] for i in range(n_mc)
-             if mc[(i, "ours")]["termination"] == "fall"]
-    n_coll = sum(mc[(i, "ours")]["termination"] == "collision" for i in range(n_mc))
-    k_paper = _goals(mc[(i, "paper")] for i in range(n_mc))
-    k_ours = _goals(mc[(i, "ours")] for i in range(n_mc))
-    lo_o, _ = wilson_interval(k_ours, n_mc)
-    _, hi_p = wilson_interval(k_paper, n_mc)
-    paper_abl, ours_abl = abl[ABLATION[0][0]], abl[ABLATION[4][0]]
-    clr_abl = abl[ABLATION[1][0]]
-    passive = abl[ABLATION[6][0]]
-    claims = [
+
+def _claims(c: _Counts, paper: tuple[Any, dict[str, Any]],
+            ours: tuple[Any, dict[str, Any]]) -> list[dict[str, Any]]:
+    """The section's claims, each with what was measured and whether it holds."""
+    (paper_res, paper_s), (ours_res, ours_s) = paper, ours
+    lo_o, _ = wilson_interval(c.k_ours, c.n_mc)
+    _, hi_p = wilson_interval(c.k_paper, c.n_mc)
+    paper_abl, ours_abl = c.abl[ABLATION[0][0]], c.abl[ABLATION[4][0]]
+    clr_abl = c.abl[ABLATION[1][0]]
+    passive = c.abl[ABLATION[6][0]]
+    return [
         {"claim": "sec. 2.4: with the paper's scheme the ANM steers left round C, into the "
                   "danger H",
          "measured": f"seed 0: {describe(paper_s)}, went {_side(paper_res)}; "
-                     f"{on_seeds}: {_count(paper_abl)}",
+                     f"{c.on_seeds}: {_count(paper_abl)}",
          "holds": paper_s["termination"] == "fall" and paper_s.get("hit") == "H"
                   and _side(paper_res) == "left"},
         {"claim": "ours (VFH+, mu_h = 5 on the stick's direction) reaches E",
          "measured": f"seed 0: {describe(ours_s)}, went {_side(ours_res)}; "
-                     f"{on_seeds}: {_count(ours_abl)}",
+                     f"{c.on_seeds}: {_count(ours_abl)}",
          "holds": ours_s["termination"] == "goal"},
         {"claim": "the clearance constraints alone cannot keep the platform out of H "
                   "(the laser returns no point of it)",
-         "measured": f"paper's scheme + clearance, {on_seeds}: {_count(clr_abl)}",
+         "measured": f"paper's scheme + clearance, {c.on_seeds}: {_count(clr_abl)}",
          "holds": all(s["termination"] == "fall" for s in clr_abl)},
         {"claim": "the person's steering is what tells the ANM about H: if they do not "
                   "react, ours falls too",
-         "measured": f"{on_seeds}: {_count(passive)}",
+         "measured": f"{c.on_seeds}: {_count(passive)}",
          "holds": all(s["termination"] == "fall" for s in passive)},
-        {"claim": f"Monte Carlo ({n_mc} draws of the ditch's offset and the person's "
+        {"claim": f"Monte Carlo ({c.n_mc} draws of the ditch's offset and the person's "
                   "steering): ours reaches E more often than the paper's scheme",
-         "measured": f"paper's scheme {outcome_rate(k_paper, n_mc).text()}, "
-                     f"ours {outcome_rate(k_ours, n_mc).text()}",
+         "measured": f"paper's scheme {outcome_rate(c.k_paper, c.n_mc).text()}, "
+                     f"ours {outcome_rate(c.k_ours, c.n_mc).text()}",
          "holds": lo_o > hi_p},
     ]
-    text = [
+
+
+def _story(c: _Counts, r: dict[Any, dict[str, Any]], paper_s: dict[str, Any]) -> list[str]:
+    """The scenario, what does what, and the ablation's table."""
+    return [
         "Beyond the paper: the case its sec. 2.4 names and leaves open. **Scenario** "
         "`paper-limitation` (every size ours, stated in the file): a ditch H (human only) "
         "along the left of the path, near edge 0.45 m left of the centre line; a 0.4 m box C "
@@ -360,31 +384,32 @@ def _section(r: dict[Any, dict[str, Any]], mc: dict[tuple[int, str], dict[str, A
         "0.3 m (at most the doorway's 0.325 m half-width) is less than the footprint's "
         "0.43 m half-diagonal, so they cannot keep its corners off C either. Here they never "
         "bind: with them, ours' seed-0 trajectory moves by at most "
-        f"{clr_shift:.1e} m (the QP's tolerance), and no outcome changes (table below). "
+        f"{c.clr_shift:.1e} m (the QP's tolerance), and no outcome changes (table below). "
         "Ours is mu_human alone.",
         "",
-        f"**Ablation on the built-in scenario** ({on_seeds}, collaborative "
+        f"**Ablation on the built-in scenario** ({c.on_seeds}, collaborative "
         "mode; the ANM alone: "
         f"{describe(r[('alone', 'anm')])}, the human alone: {describe(r[('alone', 'human')])}):",
         "",
-        dict_table([{"settings": name, "outcomes": _count(abl[name]),
-                     "reached E": f"{_goals(abl[name])}/{n_seeds}"} for name, _ in ABLATION],
-                   cell=str),
+        dict_table([{"settings": name, "outcomes": _count(c.abl[name]),
+                     "reached E": f"{_goals(c.abl[name])}/{c.n_seeds}"}
+                    for name, _ in ABLATION], cell=str),
         "",
     ]
-    if not quick:
-        claims.append(_paper_outcomes_claim(r))
-        text += _mu_text(r)
-    text += [
-        f"**Monte Carlo** ({n_mc} draws, each run under both schemes with the same seed): "
+
+
+def _mc_text(c: _Counts, ranges: dict[str, tuple[float, float]]) -> list[str]:
+    """The Monte Carlo's paragraph: its ranges, and what ours' failures are."""
+    return [
+        f"**Monte Carlo** ({c.n_mc} draws, each run under both schemes with the same seed): "
         "ditch near edge U" + str(ranges["edge"]) + " m; the person's reaction "
         "deflection avoid_turn U" + str(ranges["avoid_turn"]) + ", the path they watch "
         "avoid_distance U" + str(ranges["avoid_distance"]) + " m, their pursuit "
         "lookahead U" + str(ranges["lookahead"]) + " m; 95% Wilson intervals. "
-        f"Ours' remaining failures: {len(falls)} falls, when the person's turn is too weak "
+        f"Ours' remaining failures: {len(c.falls)} falls, when the person's turn is too weak "
         "for mu_human = 5 to outweigh VFH+'s other terms"
-        + (f" (all with avoid_turn <= {max(falls):.2f})" if falls else "")
-        + f"; {n_coll} collisions with C's corner on the way round its right side: the "
+        + (f" (all with avoid_turn <= {max(c.falls):.2f})" if c.falls else "")
+        + f"; {c.n_coll} collisions with C's corner on the way round its right side: the "
         "person, who does not see C, turns back toward their line while the box is beside "
         "the platform, the mediator checks the footprint along straight corridors only, and "
         "the turns (the person's, and the ANM's own sharp corrections) swing a corner into "
@@ -392,6 +417,21 @@ def _section(r: dict[Any, dict[str, Any]], mc: dict[tuple[int, str], dict[str, A
         "any ditch: they come from the mediator's straight-corridor check, which the fix "
         "leaves as it is.",
     ]
+
+
+def _section(r: dict[Any, dict[str, Any]], mc: dict[tuple[int, str], dict[str, Any]],
+             ranges: dict[str, tuple[float, float]], draws: list[dict[str, float]],
+             seeds: range, quick: bool,
+             paper: tuple[Any, dict[str, Any]], ours: tuple[Any, dict[str, Any]],
+             clr_res: Any) -> dict[str, Any]:
+    """The README section: claims, text and the Monte Carlo table, from the runs."""
+    c = _counts(r, mc, draws, seeds, ours[0], clr_res)
+    claims = _claims(c, paper, ours)
+    text = _story(c, r, paper[1])
+    if not quick:
+        claims.append(_paper_outcomes_claim(r))
+        text += _mu_text(r)
+    text += _mc_text(c, ranges)
     return {"title": "Fig. 9 — beyond the paper: the limitation of sec. 2.4 "
                      "(paper-limitation), the paper's scheme and ours",
             "figures": ["fig9_limitation.png"], "text": "\n".join(text), "claims": claims,
