@@ -241,30 +241,29 @@ def verdict_text(tremor_cells: list[dict]) -> str:
     )
 
 
-def fragment(sweep: Sweep, cells: list[dict], rep: Any, timing: tuple[float, int],
-             elapsed: float, quick: bool) -> str:
-    """The Markdown fragment of the study (figures/studies/tremor.md)."""
-    tremor_cells = [c for c in cells if c["amp"] > 0]
-    paper = [c for c in tremor_cells if c["M"] == 1 and abs(c["r"] - 1e-3) < 1e-12]
+def _span(key: str, sel: list[dict]) -> str:
+    """The range of a dB column over some cells ("-" when none is measured)."""
+    v = [c[key] for c in sel if not math.isnan(c[key])]
+    if not v:
+        return "-"
+    return f"{min(v):+.2f} dB" if max(v) - min(v) < 0.005 else \
+        f"{min(v):+.2f} to {max(v):+.2f} dB"
 
-    def span(key: str, sel: list[dict]) -> str:
-        v = [c[key] for c in sel if not math.isnan(c[key])]
-        if not v:
-            return "-"
-        return f"{min(v):+.2f} dB" if max(v) - min(v) < 0.005 else \
-            f"{min(v):+.2f} to {max(v):+.2f} dB"
 
+def _floor_text(cells: list[dict]) -> str:
+    """U_h's band RMS without tremor against with it (at M = 1, r = 1e-3), if both ran."""
     ctrl = {c["amp"]: c for c in cells if c["M"] == 1 and abs(c["r"] - 1e-3) < 1e-12}
-    floor = ""
-    if 0.0 in ctrl and 0.08 in ctrl:
-        floor = (f"U_h's band RMS without tremor is {ctrl[0.0]['fwd_uh_rms']:.3g} mm "
-                 f"(forward) and {ctrl[0.0]['rot_uh_rms']:.3g} mrad (turn) per step, against "
-                 f"{ctrl[0.08]['fwd_uh_rms']:.3g} mm and {ctrl[0.08]['rot_uh_rms']:.3g} mrad "
-                 "with tremor 0.08: U_h's band power is the tremor's. ")
-    verdict = verdict_text(tremor_cells)
-    lines = [
-        "## Study: tremor carried into U, eq. 22 measured (issue 6, 2c)",
-        "",
+    if not (0.0 in ctrl and 0.08 in ctrl):
+        return ""
+    return (f"U_h's band RMS without tremor is {ctrl[0.0]['fwd_uh_rms']:.3g} mm "
+            f"(forward) and {ctrl[0.0]['rot_uh_rms']:.3g} mrad (turn) per step, against "
+            f"{ctrl[0.08]['fwd_uh_rms']:.3g} mm and {ctrl[0.08]['rot_uh_rms']:.3g} mrad "
+            "with tremor 0.08: U_h's band power is the tremor's. ")
+
+
+def _method_text(sweep: Sweep, quick: bool, floor: str) -> str:
+    """What ran, how the band and the tremor carried are measured."""
+    return (
         ("QUICK setting (a handful of trials): not the committed study. " if quick else "")
         + "paper-obstacles, collaborative; horizon M in "
         f"{{{', '.join(str(v) for v in sweep.grid['sequencer.horizon'])}}} x R_a = r I, r in "
@@ -286,14 +285,71 @@ def fragment(sweep: Sweep, cells: list[dict], rep: Any, timing: tuple[float, int
         "(alpha > 0; in supervision alpha = 0 and U = U_h exactly), and over all steps in the "
         "details. 'eq. 22 via X_m' is 20 log10 of the mean of 1 - g alpha over the correction "
         "steps and 'blend, alpha only' of 1 - alpha: the per-step gains if U_c did not depend "
-        "on U_h.",
+        "on U_h."
+    )
+
+
+def _cells_table(cells: list[dict]) -> str:
+    """Tremor carried per cell, over the correction steps."""
+    return md_table(
+        ["M", "r", "tremor", "g", "trials", "goal", "collisions", "corr. steps",
+         "alpha (corr.)", "1 - g", "U fwd", "blend fwd", "U - blend fwd", "U turn",
+         "blend turn",
+         "U - blend turn", "eq. 22 via X_m", "blend, alpha only",
+         "U_h band RMS fwd [mm]", "U_h band RMS turn [mrad]"],
+        [[c["M"], f"{c['r']:g}", f"{c['amp']:g}", f"{c['g']:.4g}", c["n"], c["goal"],
+          c["collisions"], int(c["n_corr"]), c["alpha_corr"], _one_minus(c["g"]),
+          _pm(c["fwd_seq_corr"], c["fwd_seq_se_corr"],
+              c["fwd_seq_anti_corr"]),
+          _pm(c["fwd_blend_corr"], c["fwd_blend_se_corr"],
+              c["fwd_blend_anti_corr"]),
+          _pm(c["fwd_diff_corr"], c["fwd_diff_se_corr"]),
+          _pm(c["rot_seq_corr"], c["rot_seq_se_corr"],
+              c["rot_seq_anti_corr"]),
+          _pm(c["rot_blend_corr"], c["rot_blend_se_corr"],
+              c["rot_blend_anti_corr"]),
+          _pm(c["rot_diff_corr"], c["rot_diff_se_corr"]),
+          c["pred_seq_db"], c["pred_blend_db"], c["fwd_uh_rms"], c["rot_uh_rms"]]
+         for c in cells])
+
+
+def _details_table(cells: list[dict]) -> str:
+    """Tremor carried over all steps, and the total band power re U_h."""
+    return md_table(
+        ["M", "r", "tremor", "U fwd, all", "blend fwd, all", "U turn, all",
+         "blend turn, all", "power U fwd, corr.", "power blend fwd, corr.",
+         "power U turn, corr.", "power blend turn, corr.", "power U fwd, all",
+         "power U turn, all"],
+        [[c["M"], f"{c['r']:g}", f"{c['amp']:g}",
+          _pm(c["fwd_seq_all"], c["fwd_seq_se_all"],
+              c["fwd_seq_anti_all"]),
+          _pm(c["fwd_blend_all"], c["fwd_blend_se_all"],
+              c["fwd_blend_anti_all"]),
+          _pm(c["rot_seq_all"], c["rot_seq_se_all"],
+              c["rot_seq_anti_all"]),
+          _pm(c["rot_blend_all"], c["rot_blend_se_all"],
+              c["rot_blend_anti_all"]), c["fwd_seq_pow_corr"],
+          c["fwd_blend_pow_corr"], c["rot_seq_pow_corr"], c["rot_blend_pow_corr"],
+          c["fwd_seq_pow_all"], c["rot_seq_pow_all"]] for c in cells])
+
+
+def fragment(sweep: Sweep, cells: list[dict], rep: Any, timing: tuple[float, int],
+             elapsed: float, quick: bool) -> str:
+    """The Markdown fragment of the study (figures/studies/tremor.md)."""
+    tremor_cells = [c for c in cells if c["amp"] > 0]
+    paper = [c for c in tremor_cells if c["M"] == 1 and abs(c["r"] - 1e-3) < 1e-12]
+    verdict = verdict_text(tremor_cells)
+    lines = [
+        "## Study: tremor carried into U, eq. 22 measured (issue 6, 2c)",
+        "",
+        _method_text(sweep, quick, _floor_text(cells)),
         "",
         ALGEBRA,
         "",
         f"At the paper's M = 1, R_a = 1e-3 I, over the correction steps, U carries "
-        f"{span('fwd_seq_corr', paper)} (forward) and {span('rot_seq_corr', paper)} (turn) of "
-        f"U_h's tremor, the blend {span('fwd_blend_corr', paper)} and "
-        f"{span('rot_blend_corr', paper)}, across the tremor amplitudes. " + verdict,
+        f"{_span('fwd_seq_corr', paper)} (forward) and {_span('rot_seq_corr', paper)} (turn) "
+        f"of U_h's tremor, the blend {_span('fwd_blend_corr', paper)} and "
+        f"{_span('rot_blend_corr', paper)}, across the tremor amplitudes. " + verdict,
         "",
         timing_text(rep.total, rep.run, rep.skipped, rep.failed, *timing, elapsed)
         + " (`python experiments/study_tremor.py figures`; spec "
@@ -305,45 +361,11 @@ def fragment(sweep: Sweep, cells: list[dict], rep: Any, timing: tuple[float, int
         "beta < 0), correction steps (the tremor-0 rows are the control: no tremor to "
         "carry):",
         "",
-        md_table(
-            ["M", "r", "tremor", "g", "trials", "goal", "collisions", "corr. steps",
-             "alpha (corr.)", "1 - g", "U fwd", "blend fwd", "U - blend fwd", "U turn",
-             "blend turn",
-             "U - blend turn", "eq. 22 via X_m", "blend, alpha only",
-             "U_h band RMS fwd [mm]", "U_h band RMS turn [mrad]"],
-            [[c["M"], f"{c['r']:g}", f"{c['amp']:g}", f"{c['g']:.4g}", c["n"], c["goal"],
-              c["collisions"], int(c["n_corr"]), c["alpha_corr"], _one_minus(c["g"]),
-              _pm(c["fwd_seq_corr"], c["fwd_seq_se_corr"],
-                  c["fwd_seq_anti_corr"]),
-              _pm(c["fwd_blend_corr"], c["fwd_blend_se_corr"],
-                  c["fwd_blend_anti_corr"]),
-              _pm(c["fwd_diff_corr"], c["fwd_diff_se_corr"]),
-              _pm(c["rot_seq_corr"], c["rot_seq_se_corr"],
-                  c["rot_seq_anti_corr"]),
-              _pm(c["rot_blend_corr"], c["rot_blend_se_corr"],
-                  c["rot_blend_anti_corr"]),
-              _pm(c["rot_diff_corr"], c["rot_diff_se_corr"]),
-              c["pred_seq_db"], c["pred_blend_db"], c["fwd_uh_rms"], c["rot_uh_rms"]]
-             for c in cells]),
+        _cells_table(cells),
         "",
         "<details><summary>All steps, and total band power re U_h (dB)</summary>",
         "",
-        md_table(
-            ["M", "r", "tremor", "U fwd, all", "blend fwd, all", "U turn, all",
-             "blend turn, all", "power U fwd, corr.", "power blend fwd, corr.",
-             "power U turn, corr.", "power blend turn, corr.", "power U fwd, all",
-             "power U turn, all"],
-            [[c["M"], f"{c['r']:g}", f"{c['amp']:g}",
-              _pm(c["fwd_seq_all"], c["fwd_seq_se_all"],
-                  c["fwd_seq_anti_all"]),
-              _pm(c["fwd_blend_all"], c["fwd_blend_se_all"],
-                  c["fwd_blend_anti_all"]),
-              _pm(c["rot_seq_all"], c["rot_seq_se_all"],
-                  c["rot_seq_anti_all"]),
-              _pm(c["rot_blend_all"], c["rot_blend_se_all"],
-                  c["rot_blend_anti_all"]), c["fwd_seq_pow_corr"],
-              c["fwd_blend_pow_corr"], c["rot_seq_pow_corr"], c["rot_blend_pow_corr"],
-              c["fwd_seq_pow_all"], c["rot_seq_pow_all"]] for c in cells]),
+        _details_table(cells),
         "",
         "</details>",
     ]
