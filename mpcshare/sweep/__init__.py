@@ -19,6 +19,7 @@ FILE.sqlite [--workers N | --dask local | --dask tcp://HOST:PORT] [--csv OUT.csv
 
 from __future__ import annotations
 
+from mpcshare.sweep.draws import RandomRange
 from mpcshare.sweep.executor import (
     SweepReport,
     TrialResult,
@@ -29,15 +30,8 @@ from mpcshare.sweep.executor import (
     run_sweep,
     run_sweep_on_pool,
 )
-from mpcshare.sweep.spec import (
-    DEFAULT_TRIAL,
-    RandomRange,
-    Sweep,
-    Trial,
-    load_spec,
-    spec_from_dict,
-    trial_key,
-)
+from mpcshare.sweep.read import load_spec, spec_from_dict
+from mpcshare.sweep.spec import DEFAULT_TRIAL, Sweep, Trial, trial_key
 from mpcshare.sweep.store import TIMING_COLUMNS, Store, flatten_summary, provenance
 from mpcshare.toml_writer import toml_value
 

@@ -209,3 +209,25 @@ def _check_finite(value: Any) -> None:
             _check_finite(v)
     elif isinstance(value, float) and not math.isfinite(value):
         raise ValueError(f"the value is not finite ({value})")
+
+
+def is_variable(key: str) -> bool:
+    """A ``[random]`` key without a dot: a draw variable for ``[derived]``, not a scenario key."""
+    return "." not in key
+
+
+def sample_overrides(drawn: dict[str, float], derived: dict[str, Expression]) -> dict[str, Any]:
+    """The overrides of one sample: its dotted ``[random]`` keys, then its derived keys.
+
+    Raises
+    ------
+    ValueError
+        ``KEY: message`` if a derived expression cannot be computed for this sample.
+    """
+    out: dict[str, Any] = {k: v for k, v in drawn.items() if not is_variable(k)}
+    for key, expr in derived.items():
+        try:
+            out[key] = expr.evaluate(drawn)
+        except ValueError as e:
+            raise ValueError(f"{key}: {e}") from None
+    return out

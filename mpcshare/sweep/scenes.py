@@ -28,7 +28,8 @@ from mpcshare.atomic import atomic_write_text
 from mpcshare.generate import generate, human_world
 from mpcshare.scenario import scenario_to_toml
 from mpcshare.sweep.executor import SweepReport, process_pool, run_sweep
-from mpcshare.sweep.spec import Sweep, spec_from_dict
+from mpcshare.sweep.read import spec_from_dict
+from mpcshare.sweep.spec import Sweep
 from mpcshare.sweep.store import Store
 from mpcshare.sweep.trialfn import trial_fn_name
 
