@@ -55,18 +55,9 @@ def lookahead_cell(r: dict[str, Any]) -> tuple:
 def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]:
     """Run both sweeps and write ``studies/arbitration.md`` and its two figures.
 
-    Parameters
-    ----------
-    out_dir : str or Path
-        The figures folder; the fragment and figures go to its ``studies/``.
-    quick : bool
-        A handful of trials, serially, into a temporary store (for the tests).
-
-    Returns
-    -------
-    dict
-        ``cells`` (C x P0 x look-ahead), ``lookahead`` (look-ahead x mode), ``markdown``,
-        ``figures`` and ``reports``.
+    ``out_dir`` and ``quick`` as every study takes them
+    (:class:`~mpcshare.sweep.study.Study`). Returns ``cells`` (C x P0 x look-ahead),
+    ``lookahead`` (look-ahead x mode), ``markdown``, ``figures`` and ``reports``.
     """
     study = Study(NAME, out_dir, quick, runs=RUNS, workers=WORKERS)
     out = study.folder

@@ -78,18 +78,10 @@ MODE_ORDER = {m: i for i, m in enumerate(MODES)}
 def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]:
     """Run the benchmark and write ``studies/doorway.md`` and ``studies/doorway.png``.
 
-    Parameters
-    ----------
-    out_dir : str or Path
-        The figures folder; the fragment and figure go to its ``studies/``.
-    quick : bool
-        A handful of trials, serially, into a temporary store (for the tests).
-
-    Returns
-    -------
-    dict
-        ``cells`` (one dict per width x offset x heading x mode), ``pooled`` (per width x
-        mode), ``markdown`` and ``figure`` (the paths written), ``report`` (the sweep's).
+    ``out_dir`` and ``quick`` as every study takes them
+    (:class:`~mpcshare.sweep.study.Study`). Returns ``cells`` (one dict per width x offset x
+    heading x mode), ``pooled`` (per width x mode), ``markdown`` and ``figure`` (the paths
+    written), ``report`` (the sweep's).
     """
     study = Study(NAME, out_dir, quick, runs=RUNS, workers=WORKERS)
     out = study.folder

@@ -81,18 +81,9 @@ def onset_cell(r: dict[str, Any]) -> tuple:
 def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]:
     """Run both sweeps and write ``studies/faults.md`` and ``studies/faults.png``.
 
-    Parameters
-    ----------
-    out_dir : str or Path
-        The figures folder; the fragment and figure go to its ``studies/``.
-    quick : bool
-        A handful of trials, serially, into a temporary store (for the tests).
-
-    Returns
-    -------
-    dict
-        ``groups`` (one per scenario x kind), ``rows`` (every trial), ``markdown``,
-        ``figure``, ``reports``.
+    ``out_dir`` and ``quick`` as every study takes them
+    (:class:`~mpcshare.sweep.study.Study`). Returns ``groups`` (one per scenario x kind),
+    ``rows`` (every trial), ``markdown``, ``figure``, ``reports``.
     """
     study = Study(NAME, out_dir, quick, runs=RUNS, workers=WORKERS)
     out = study.folder

@@ -38,18 +38,9 @@ WORKERS = 2
 def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]:
     """Run both sweeps and write ``studies/sequencer.md`` and ``studies/sequencer.png``.
 
-    Parameters
-    ----------
-    out_dir : str or Path
-        The figures folder; the fragment and figure go to its ``studies/``.
-    quick : bool
-        A handful of trials, serially, into a temporary store (for the tests).
-
-    Returns
-    -------
-    dict
-        ``groups`` (one per scenario x horizon x backend), ``markdown``, ``figure``,
-        ``reports``.
+    ``out_dir`` and ``quick`` as every study takes them
+    (:class:`~mpcshare.sweep.study.Study`). Returns ``groups`` (one per scenario x horizon x
+    backend), ``markdown``, ``figure``, ``reports``.
     """
     study = Study(NAME, out_dir, quick, runs=RUNS, workers=WORKERS)
     out = study.folder

@@ -87,17 +87,9 @@ def cell(r: dict[str, Any]) -> tuple:
 def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]:
     """Run the sweep and write ``studies/tremor.md`` and ``studies/tremor.png``.
 
-    Parameters
-    ----------
-    out_dir : str or Path
-        The figures folder; the fragment and figure go to its ``studies/``.
-    quick : bool
-        A handful of trials, serially, into a temporary store (for the tests).
-
-    Returns
-    -------
-    dict
-        ``cells`` (one per M x r x amplitude), ``markdown``, ``figure``, ``report``.
+    ``out_dir`` and ``quick`` as every study takes them
+    (:class:`~mpcshare.sweep.study.Study`). Returns ``cells`` (one per M x r x amplitude),
+    ``markdown``, ``figure``, ``report``.
     """
     sweep = load_spec(SPEC)
     if quick:
