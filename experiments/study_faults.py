@@ -42,7 +42,6 @@ from mpcshare.sweep.study import (
     group_rows,
     md_table,
     narrow,
-    store_timing,
     timing_text,
 )
 from mpcshare.sweep.trials import NO_FAULT, fault_trial
@@ -90,15 +89,8 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     sweeps = [load_spec(p) for p in SPECS]
     if quick:
         sweeps = [_quick(sw) for sw in sweeps]
-    rows: list[dict[str, Any]] = []
-    reports = []
-    timings: list[tuple[float, int]] = []
     with study:
-        for sw in sweeps:
-            r, rep = study.run(sw, fault_trial)
-            rows += [{**x, "scenario_name": sw.scenario} for x in r]
-            reports.append(rep)
-            timings.append(store_timing(r))
+        rows, reports, timing = study.run_each(sweeps, fault_trial)
     scen = [sw.scenario for sw in sweeps]
     baseline = {(r["scenario_name"], protective(r), int(r["seed"])): r for r in rows
                 if r["fault_kind"] == NO_FAULT}
@@ -129,7 +121,7 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     elapsed = study.elapsed()
     md = out / f"{NAME}.md"
     atomic_write_text(md, fragment(sweeps, groups, onsets, reports,
-                                   (sum(t[0] for t in timings), max(t[1] for t in timings)),
+                                   timing,
                                    elapsed, quick))
     return {"groups": groups, "rows": rows, "markdown": md, "figure": png, "reports": reports}
 

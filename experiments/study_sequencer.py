@@ -25,7 +25,7 @@ from mpcshare import plotting
 from mpcshare.atomic import atomic_write_text
 from mpcshare.sweep import Sweep, load_spec
 from mpcshare.sweep.cells import backend_group
-from mpcshare.sweep.study import Study, group_rows, md_table, store_timing, timing_text
+from mpcshare.sweep.study import Study, group_rows, md_table, timing_text
 from mpcshare.sweep.trials import BACKENDS, EDGES_US, compare_backends
 
 NAME = "sequencer"
@@ -47,15 +47,8 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     sweeps = [load_spec(p) for p in SPECS]
     if quick:
         sweeps = [replace(sweeps[1], seeds=(0,))]  # paper-doorway at M = 1 and 10, one seed
-    rows: list[dict[str, Any]] = []
-    reports = []
-    timings: list[tuple[float, int]] = []
     with study:
-        for sw in sweeps:
-            r, rep = study.run(sw, compare_backends)
-            rows += [{**x, "scenario_name": sw.scenario} for x in r]
-            reports.append(rep)
-            timings.append(store_timing(r))
+        rows, reports, timing = study.run_each(sweeps, compare_backends)
     runs = group_rows(rows, lambda r: (r["scenario_name"], int(r["sequencer.horizon"])),
                       ("scenario", "M"), lambda g: {"rows": g})
     groups = [{"scenario": c["scenario"], "M": c["M"], "backend": b,
@@ -69,7 +62,7 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     elapsed = study.elapsed()
     md = out / f"{NAME}.md"
     atomic_write_text(md, fragment(sweeps, groups, reports,
-                                   (sum(t[0] for t in timings), max(t[1] for t in timings)),
+                                   timing,
                                    elapsed, quick))
     return {"groups": groups, "markdown": md, "figure": png, "reports": reports}
 

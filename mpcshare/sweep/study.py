@@ -96,6 +96,22 @@ class Study:
         """Run ``sweep`` with the trial function ``fn``; return (ok rows, report)."""
         return run_study_sweep(sweep, self.store, fn, self.workers)
 
+    def run_each(self, sweeps: Sequence[Sweep], fn: Any
+                 ) -> tuple[list[dict[str, Any]], list[Any], tuple[float, int]]:
+        """Run several sweeps with ``fn``: (ok rows, reports, timing).
+
+        Each row is tagged ``scenario_name`` (its sweep's scenario); the timing is theirs
+        together (trial seconds summed, the most workers), as :func:`timing_text` takes it.
+        """
+        rows: list[dict[str, Any]] = []
+        reports, timings = [], []
+        for sw in sweeps:
+            r, rep = self.run(sw, fn)
+            rows += [{**x, "scenario_name": sw.scenario} for x in r]
+            reports.append(rep)
+            timings.append(store_timing(r))
+        return rows, reports, (sum(t[0] for t in timings), max(t[1] for t in timings))
+
     def elapsed(self) -> float:
         """Seconds since the study was made (figures included, when asked last)."""
         return time.perf_counter() - self._t0
