@@ -65,26 +65,11 @@ def joystick_to_command(inp: HumanInput, platform: PlatformParams) -> tuple[floa
 
 
 def arc_increment(theta: float, v: float, omega: float, T: float) -> np.ndarray:
-    """The pose increment U_h of a unicycle holding ``(v, omega)`` for ``T``.
+    """The pose increment U_h of a unicycle holding ``(v, omega)`` for ``T`` [s].
 
-    Exact along the arc: the chord ``v T sinc(omega T / 2)`` in the direction
-    ``theta + omega T / 2``, and ``omega T`` of heading; the ``omega -> 0`` limit (a straight
-    step ``v T`` along ``theta``) is handled by the series of sinc.
-
-    Parameters
-    ----------
-    theta : float
-        Heading at the start in [rad].
-    v : float
-        Forward speed in [m/s].
-    omega : float
-        Turn rate in [rad/s].
-    T : float
-        Period in [s].
-
-    Returns
-    -------
-    np.ndarray
-        (3,) increment ``[dx, dy, dtheta]`` in the world frame in [m, m, rad].
+    :func:`~mpcshare.execution.plant.arc_displacement` (exact along the arc, the straight
+    step its ``omega -> 0`` limit) from the heading ``theta`` [rad], the speed ``v`` [m/s]
+    and the turn rate ``omega`` [rad/s], as a (3,) array ``[dx, dy, dtheta]`` in the world
+    frame in [m, m, rad].
     """
     return np.array(arc_displacement(float(theta), float(v), float(omega), float(T)))
