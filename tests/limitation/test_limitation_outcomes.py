@@ -3,7 +3,8 @@
 The paper's scheme (the file's own settings: VFH, mu_h = 0, Riccati M = 1) steers left round
 the box C into the ditch H; ours (the scheme ``paper-stick``, fig. 9's ``FIX``: VFH+ with
 mu_human on the stick's direction) goes round the right and reaches E; the fix's settings
-keep the paper's outcomes on paper-obstacles and paper-doorway.
+keep the paper's outcomes on paper-obstacles and paper-doorway
+(``tests/loop/test_paper_outcomes.py`` checks them under both schemes).
 """
 
 from __future__ import annotations
@@ -93,42 +94,6 @@ def test_what_does_not_keep_the_platform_out_of_the_ditch(name, overrides):
 def test_ours_with_clearance_constraints_still_reaches_e():
     _, s = simulate(SC, "collaborative", 0, FIX + list(FIG9.CLEARANCE))
     assert s["termination"] == "goal", s
-
-
-# -- the fix's settings keep the paper's outcomes (tests/loop/test_paper_outcomes.py) --------
-@pytest.fixture(scope="module")
-def obstacles_runs_with_fix():
-    return {m: simulate("paper-obstacles", m, 0, FIX) for m in ("human", "anm",
-                                                                      "collaborative")}
-
-
-def test_fix_keeps_human_alone_avoids_b_and_hits_c(obstacles_runs_with_fix):
-    res, s = obstacles_runs_with_fix["human"]
-    assert s["termination"] == "collision" and s["hit"] == "C"
-    assert res.column("x").max() > 1.75
-
-
-def test_fix_keeps_anm_alone_avoids_c_and_falls_into_b(obstacles_runs_with_fix):
-    _, s = obstacles_runs_with_fix["anm"]
-    assert s["termination"] == "fall" and s["hit"] == "B"
-
-
-def test_fix_keeps_collaboration_avoids_both_passes_d_and_reaches_e(obstacles_runs_with_fix):
-    res, s = obstacles_runs_with_fix["collaborative"]
-    assert s["termination"] == "goal", s
-    assert res.column("x").max() > 6.2 and s["min_clearance_m"] > 0.0
-
-
-def test_fix_keeps_alpha_small_near_b_and_close_to_one_near_c(obstacles_runs_with_fix):
-    res, _ = obstacles_runs_with_fix["collaborative"]
-    x, a = res.column("x"), res.column("alpha")
-    assert a[(x >= 1.0) & (x <= 2.0)].max() < 0.25
-    assert a[(x >= 2.5) & (x <= 4.0)].max() > 0.9
-
-
-def test_fix_keeps_ten_of_ten_doorway_trials_with_tremor():
-    out = [simulate("paper-doorway", "collaborative", s, FIX)[1] for s in range(10)]
-    assert [s["termination"] for s in out] == ["goal"] * 10
 
 
 # -- the experiment's helpers --------------------------------------------------------------------

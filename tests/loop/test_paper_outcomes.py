@@ -2,6 +2,8 @@
 
 Nothing is arranged: the human model follows its own route, the ANM sees only what the
 simulated laser returns, and the mediator's C and P0 are the defaults of MediatorParams.
+Each outcome is checked under the paper's scheme and under ``paper-stick``, fig. 9's fix of
+the paper's limitation (sec. 2.4), which must keep them.
 """
 
 from __future__ import annotations
@@ -10,11 +12,16 @@ import numpy as np
 import pytest
 
 from mpcshare.runner import simulate
+from mpcshare.schemes import get_scheme
+
+#: The scenarios' own settings (the paper's scheme), and fig. 9's fix over them.
+SCHEMES = {"paper": [], "paper-stick": list(get_scheme("paper-stick").settings)}
 
 
-@pytest.fixture(scope="module")
-def obstacles_runs():
-    return {m: simulate("paper-obstacles", m) for m in ("human", "anm", "collaborative")}
+@pytest.fixture(scope="module", params=list(SCHEMES))
+def obstacles_runs(request):
+    return {m: simulate("paper-obstacles", m, 0, SCHEMES[request.param])
+            for m in ("human", "anm", "collaborative")}
 
 
 def test_human_alone_avoids_b_and_hits_c(obstacles_runs):
@@ -52,6 +59,8 @@ def test_alpha_in_unit_interval_and_phases_consistent(obstacles_runs):
         assert np.all(a[sup] == 0.0)
 
 
-def test_ten_of_ten_doorway_trials_pass_with_tremor():
-    out = [simulate("paper-doorway", "collaborative", seed=s)[1] for s in range(10)]
+@pytest.mark.parametrize("scheme", list(SCHEMES))
+def test_ten_of_ten_doorway_trials_pass_with_tremor(scheme):
+    out = [simulate("paper-doorway", "collaborative", s, SCHEMES[scheme])[1]
+           for s in range(10)]
     assert [s["termination"] for s in out] == ["goal"] * 10
