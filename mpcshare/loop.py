@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from mpcshare._angles import wrap_angle
+from mpcshare.collaborative import CollaborativeLayer
 from mpcshare.deliberative import DeliberativeLayer
 from mpcshare.execution import ExecutionLayer, UnicycleState
 from mpcshare.human import HumanInput, HumanModel, HumanSource, arc_increment, joystick_to_command
@@ -259,7 +260,8 @@ class Loop:
         if predictive is None:  # the scheme says
             predictive = get_scheme(sc.scheme).layers == "predictive"
         if mode == "collaborative" and predictive:
-            self.predictive = PredictiveLayer(sc, self.T)
+            layer = CollaborativeLayer if sc.predictive.yield_person else PredictiveLayer
+            self.predictive = layer(sc, self.T)
         self.goal = np.asarray(sc.goal, dtype=float)
         self.reset()
 

@@ -66,10 +66,11 @@ class PredictiveParams:
         A step whose solving takes longer than this in [s] is late: it falls back. 0 (the
         default): no deadline, so that a simulation's outcome does not depend on the load
         of the machine it runs on; on a robot, set it (e.g. T / 2).
-    solver : {"sqp", "ipopt", "sqpmethod"}
+    solver : {"sqp", "ipopt", "sqpmethod", "fatrop"}
         The CasADi path (see :mod:`mpcshare.sequencer.predictive.backends`): ``sqp`` (our
         SQP on CasADi's model Jacobians, dense QPs by DAQP), ``ipopt`` / ``sqpmethod``
-        (``casadi.nlpsol`` built once).
+        (``casadi.nlpsol`` built once), ``fatrop`` (``casadi.nlpsol("fatrop")`` of the same
+        problem in stage-wise form, built once).
     qp : {"daqp", "osqp"}
         The QP solver inside ``sqp``.
     memory : float
@@ -121,6 +122,27 @@ class PredictiveParams:
     escape_max : float
         Largest distance in [m] backed out in one escape (then the ANM's forward signal
         again; a new escape only after the platform has gone forward as far).
+    yield_person : bool
+        The collaborative scheme (issue 21; off: the predictive scheme as it was): the ANM's
+        direction is not VFH's but the free direction nearest where the person's stick
+        points, never on a side the person has steered away from
+        (:mod:`mpcshare.deliberative.collaborative`); where it has none, it does not push
+        (the sequencer alone keeps the footprint off the laser's points); it backs out at
+        most once per command of the person.
+    react_turn : float
+        With ``yield_person``: a departure of the stick's turn deflection omega_h /
+        omega_max from its mean over the last second at or above this, the stick pointing
+        15 deg or more beyond the person's course, is the person reacting: steering to that
+        side (dimensionless, 0-1).
+    keepout_distance : float
+        With ``yield_person``: the side the person steered away from is remembered until
+        the platform has gone this far in [m] without another reaction away from it.
+    yield_fan : float
+        With ``yield_person``: the ANM's directions are searched up to this many [deg]
+        either side of the stick's direction.
+    yield_need : float
+        With ``yield_person``: the free length in [m] of the footprint's path that makes a
+        direction the ANM's (the nearest such to the stick's direction).
     """
 
     __pydantic_config__ = ConfigDict(extra="forbid")
@@ -137,7 +159,7 @@ class PredictiveParams:
     trust: tuple[Pos, Pos] | None = (0.05, 0.2)
     recover_iter: Annotated[int, Field(ge=0, le=20)] = 3
     deadline: NonNeg = 0.0
-    solver: Literal["sqp", "ipopt", "sqpmethod"] = "sqp"
+    solver: Literal["sqp", "ipopt", "sqpmethod", "fatrop"] = "sqp"
     qp: Literal["daqp", "osqp"] = "daqp"
     memory: NonNeg = 1.5
     alpha_band: Pos = 0.2
@@ -151,6 +173,11 @@ class PredictiveParams:
     escape_release: NonNeg = 0.3
     escape_stall: NonNeg = 1.0
     escape_max: NonNeg = 0.6
+    yield_person: bool = False
+    react_turn: Annotated[float, Field(gt=0, le=1)] = 0.25
+    keepout_distance: NonNeg = 2.0
+    yield_fan: Annotated[float, Field(ge=0, le=180)] = 90.0
+    yield_need: Pos = 0.6
 
     def __post_init__(self) -> None:
         if self.verify_margin > self.margin:

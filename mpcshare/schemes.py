@@ -67,6 +67,10 @@ SCHEMES: dict[str, Scheme] = {
         Scheme("paper-stick", "the paper's layers with its limitation fixed: VFH+, "
                "mu_human = 5 on the stick's direction", "paper",
                ("anm.vfh.method=vfh+", "anm.vfh.mu_human=5", "anm.human_direction=stick")),
+        Scheme("collaborative", "the predictive layers yielding to the person: the ANM's "
+               "detour on the free side nearest the stick, never on a side the person "
+               "steered away from; a safety filter round U_h where it has none",
+               "predictive", ("predictive.yield_person=true", "predictive.anm_search=0")),
     )
 }
 

@@ -10,6 +10,9 @@ Rows (``{"name", "backend", "M", "constrained", "median_us", "p99_us"}``, M = N)
 ``predictive step on random fields ...``
     The same, replaying the inputs of collaborative runs on a few seeded random obstacle
     fields (:data:`FIELDS`), where many more laser points are within reach.
+The solver rows (every 8th step) include FATROP (``casadi.nlpsol("fatrop")``, the same
+problem in stage-wise form, built once) beside IPOPT and sqpmethod, the open NLP solvers:
+``python -m mpcshare.bench.predictive`` prints its ratio to the faster of the two.
 ``predictive naive ...``
     The same steps' problems through ``casadi.Opti`` + IPOPT declared anew per call, as a
     new user would write it (a few calls: it takes about a second each).
@@ -143,7 +146,8 @@ def run(quick: bool) -> list[dict[str, Any]]:
     sub = calls[::8] if not quick else calls[::30]
     for label, changes in (("sqp+osqp", {"qp": "osqp"}), ("ipopt (nlpsol, built once)",
                                                           {"solver": "ipopt"}),
-                           ("sqpmethod+qrqp (nlpsol, built once)", {"solver": "sqpmethod"})):
+                           ("sqpmethod+qrqp (nlpsol, built once)", {"solver": "sqpmethod"}),
+                           ("fatrop (nlpsol, built once)", {"solver": "fatrop"})):
         seq = _sequencer(sc, **changes)
         ts, fb = _replay_times(seq, sub)
         rows.append(row(f"predictive step: N={N0}, K={K}, {label}, every 8th step, {fb} "
@@ -191,6 +195,10 @@ def main(argv: list[str]) -> int:
                 or r["name"].startswith("predictive step: N=25,"))
     naive = next(r for r in rows if r["name"].startswith("predictive naive"))
     print(f"naive / step median: {naive['median_us'] / step['median_us']:.0f}x")
+    nlp = {r["backend"]: r for r in rows if "(nlpsol, built once)" in r["name"]}
+    best = min(("ipopt", "sqpmethod+qrqp"), key=lambda b: nlp[b]["median_us"])
+    print(f"fatrop / best open NLP solver ({best}) median: "
+          f"{nlp['fatrop']['median_us'] / nlp[best]['median_us']:.2f}x")
     return 0
 
 

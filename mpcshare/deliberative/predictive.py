@@ -282,10 +282,12 @@ class PredictiveMediator:
         self._below = 0.0  # time the target has been below alpha [s]
 
     def step(self, pose, human: tuple[float, float], direction: float,
-             points, floor: float = 0.0) -> PredictiveMediatorOutput:
+             points, floor: float = 0.0, release: bool = False) -> PredictiveMediatorOutput:
         """One step from the human's command (v_h, omega_h) and the ANM's direction [rad].
 
         ``floor``: the least target in the correction phase (:attr:`Escape.floor`).
+        ``release``: alpha falls toward its target without the hold and as fast as it
+        rises (the collaborative scheme, while the person steers away: it yields).
 
         ``direction`` NaN: the ANM is blocked (its path has no free length).
         """
@@ -325,13 +327,14 @@ class PredictiveMediator:
         else:
             eq5 = p_c / (p_h + p_c) if p_h + p_c > 0.0 else 1.0
             target = max(min(1.0, (p.P0 - p_h) / q.alpha_band) * eq5, floor)
-        if target < self.alpha:
+        if target < self.alpha and not release:
             self._below += self.T
             if self._below < q.alpha_hold - 1e-9:
                 target = self.alpha
         else:
             self._below = 0.0
-        self.alpha = min(max(target, self.alpha - q.alpha_release * self.T),
+        fall = q.alpha_rate if release else q.alpha_release
+        self.alpha = min(max(target, self.alpha - fall * self.T),
                          self.alpha + q.alpha_rate * self.T)
         phase = "supervision" if p_h > p.P0 else "correction"
         return PredictiveMediatorOutput(self.alpha, target, phase, p_h, p_c, d_h, d_c,

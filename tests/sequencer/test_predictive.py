@@ -178,7 +178,8 @@ def wall_problem(N=12, plant_substeps=10) -> PredictiveProblem:
                                         ("sqp", {"qp": "osqp", "max_iter": 30,
                                                  "reselect": False, "tol": 1e-7,
                                                  "plant_poses": False}),
-                                        ("ipopt", {}), ("sqpmethod", {}), ("naive", {})])
+                                        ("ipopt", {}), ("sqpmethod", {}), ("fatrop", {}),
+                                        ("naive", {})])
 @pytest.mark.parametrize("plant", [10, 0])
 def test_casadi_solvers_reach_the_same_plan(name, opts, plant):
     # From the same safe start (the stop), so that every solver holds the same faces; on

@@ -7,6 +7,8 @@ name                      what
                           once in CasADi; one dense QP per iteration (DAQP or OSQP)
 ``ipopt``                 ``casadi.nlpsol("ipopt")`` of the whole NLP, built once
 ``sqpmethod``             ``casadi.nlpsol("sqpmethod")`` with ``qrqp``, built once
+``fatrop``                ``casadi.nlpsol("fatrop")`` of the same problem in stage-wise
+                          (multiple-shooting) form, built once
 ``naive``                 ``casadi.Opti`` + IPOPT written and solved anew per call, as a
                           new user would (the benchmark's baseline)
 ========================  ==========================================================
@@ -30,11 +32,15 @@ def make_solver(name: str, N: int, dt: float, K: int, **options) -> PredictiveSo
         from mpcshare.sequencer.predictive.backends.nlp import NlpSolver
 
         return NlpSolver(N, dt, K, plugin=name, **options)
+    if name == "fatrop":
+        from mpcshare.sequencer.predictive.backends.fatrop import FatropSolver
+
+        return FatropSolver(N, dt, K, **options)
     if name == "naive":
         from mpcshare.sequencer.predictive.backends.naive import NaiveOptiSolver
 
         return NaiveOptiSolver(N, dt, K, **options)
-    raise ValueError(f"solver: unknown {name!r} (sqp, ipopt, sqpmethod, naive)")
+    raise ValueError(f"solver: unknown {name!r} (sqp, ipopt, sqpmethod, fatrop, naive)")
 
 
 __all__ = ["PredictiveSolver", "make_solver"]
