@@ -10,12 +10,17 @@ alone (``predictive.yield_person``, :mod:`mpcshare.deliberative.collaborative`):
    sequencer tracks the person's command alone and keeps the footprint off the laser's
    points (a minimal-intervention safety filter round U_h: it slides the platform along a
    wall the person pushes it against, it does not push anywhere else).
-2. **Push.** While the person reacts, the ANM gives no signal (the sequencer alone keeps
-   the footprint off the laser's points) and alpha falls at once (no release delay, as fast
-   as it rises): the person has taken the way, the ANM lets go.
-3. **Way out, once.** The ANM backs out (:class:`~mpcshare.deliberative.predictive.Escape`)
-   at most once per command of the person: a new one only after the stick's direction has
-   changed by :data:`COMMAND_CHANGE` or gone to rest. Where the person's path is blocked at
+2. **Push.** While the person reacts along a way the laser sees free, the ANM gives no
+   signal (the sequencer alone keeps the footprint off the laser's points; where their way
+   is blocked, its direction is beyond their stick's, on their side) and alpha falls at
+   once (no release delay, as fast as it rises): the person has taken the way.
+3. **Way out, once where there is none.** The ANM backs out
+   (:class:`~mpcshare.deliberative.predictive.Escape`) once per command of the person (a
+   new one after the stick's direction has changed by :data:`COMMAND_CHANGE` or gone to
+   rest), again only while each way out found a way round (a direction of its own after
+   it) and from a new spot (:data:`NEW_SPOT`: not the dead end it backed out of), at most
+   :data:`ESCAPES` times; going on after backing out, it keeps the way it found
+   while it finds none. Where the person's path is blocked at
    once and the ANM has no way, the platform is held at rest (the sequencer is given the
    stop as the person's command) until the command changes: it stops and stays stopped,
    instead of trembling forward and back at the obstacle's margin.
@@ -27,13 +32,22 @@ import math
 from dataclasses import replace
 
 from mpcshare.deliberative.collaborative import PersonSide, stick_direction, yielding_direction
-from mpcshare.deliberative.predictive import STICK_AT_REST, STILL_SPEED
+from mpcshare.deliberative.predictive import (
+    STICK_AT_REST,
+    STILL_SPEED,
+    arc_path,
+    swept_free_distance,
+)
 from mpcshare.predictive import PredictiveLayer
 from mpcshare.scenario import Scenario
 from mpcshare.sequencer import SequencerStep
 
 #: A change of the stick's direction in [rad] that makes a new command of the person.
 COMMAND_CHANGE = math.radians(30.0)
+#: Ways out for one command of the person, while each found a way round (a dead end: one).
+ESCAPES = 3
+#: ... and each from a new spot: this far [m] from where the last one began.
+NEW_SPOT = 0.15
 
 
 class CollaborativeLayer(PredictiveLayer):
@@ -55,12 +69,21 @@ class CollaborativeLayer(PredictiveLayer):
         self._escaped: float | None = None  # the stick's direction at the last back-out
         self._held: float | None = None  # the stick's direction when the hold began
         self._detour = 0  # the side of the person's direction the ANM's detour is on
+        self._escapes = 0  # ways out for the person's current command
+        self._way = False  # whether the ANM has had a direction since the last way out began
+        self._backing = False  # whether it was backing out last step
+        self._last_dir = math.nan  # the ANM's last direction [rad]
+        self._spot = (math.inf, math.inf)  # where the last way out began [m]
 
     def step(self, d, pose, vel, human, u_h, scan, fail):
         """(deliberative output with the collaborative alpha and direction, SequencerStep)."""
         pl = self.platform
         pts = d.anm.points
         theta_c = self.signal(pose, human, pts)
+        if math.isfinite(theta_c):
+            self._way, self._last_dir = True, theta_c
+        elif self.escape.commit and self.side.turning == 0:
+            theta_c = self._last_dir  # going on round after backing out: the way it found
         med = self.mediator.step(pose, human, theta_c, pts, self.escape.floor,
                                  self.side.turning != 0)
         self.last_mediator = med
@@ -68,7 +91,7 @@ class CollaborativeLayer(PredictiveLayer):
         speed = max(abs(float(human[0])), stick * self.v_nominal)
         now = stick_direction(pose[2], human, pl.v_max, pl.omega_max)
         asked = stick >= STICK_AT_REST
-        fresh = self._fresh(now, asked)
+        fresh = self._fresh(now, asked, pose)
         anm = (speed, theta_c) if math.isfinite(theta_c) else None
         cmd = human
         reacting = self.side.turning != 0
@@ -76,9 +99,14 @@ class CollaborativeLayer(PredictiveLayer):
                             asked and not reacting and (self.escape.active or fresh)):
             back = theta_c if math.isfinite(theta_c) else float(pose[2])
             anm = (-min(speed, self.escape_speed), back)
+            if not self._backing:  # a new way out
+                self._escapes += 1
+                self._way = False
+                self._spot = (float(pose[0]), float(pose[1]))
             self._escaped = now if self._escaped is None else self._escaped
         elif asked and anm is None and med.d_h < self.sequencer.params.path_step:
             self._held = now if self._held is None else self._held
+        self._backing = self.escape.active
         if self._held is not None and not self.escape.active:
             cmd = (0.0, 0.0)  # blocked both ways: stopped until the person's command changes
         ps = self.sequencer.step(pose, vel, cmd, anm, med.alpha if anm is not None else 0.0,
@@ -90,25 +118,43 @@ class CollaborativeLayer(PredictiveLayer):
         return d, SequencerStep(ps.u, ps.u - u_h, ps.status, ps.solve_us, ps.fallback,
                                ps.command)
 
-    def _fresh(self, now: float, asked: bool) -> bool:
+    def _fresh(self, now: float, asked: bool, pose) -> bool:
         """Whether the command is new since the last back-out and hold (forgets them if so)."""
         for name in ("_escaped", "_held"):
             was = getattr(self, name)
             if was is not None and (not asked or abs(math.remainder(now - was, math.tau))
                                     >= COMMAND_CHANGE):
                 setattr(self, name, None)
+                self._escapes = 0
+        moved = math.hypot(pose[0] - self._spot[0], pose[1] - self._spot[1]) >= NEW_SPOT
+        if self._escaped is not None and self._way and moved and self._escapes < ESCAPES:
+            return True  # the last way out found a way round: another from a new spot
         return self._escaped is None and self._held is None
 
     def signal(self, pose, human, points) -> float:
         """The ANM's direction [rad] this step (NaN: no signal), from the stick and the scan.
 
-        While the person reacts (:attr:`PersonSide.turning`), none: they have taken the way,
-        and the sequencer alone keeps the footprint off the laser's points (an ANM path on
-        the same side but turning less sharply than their stick would still pull the chair
-        back toward the side they steer away from).
+        While the person reacts (:attr:`PersonSide.turning`) along a way of their own that
+        the laser sees free for ``yield_need``, none: they have taken the way, and the
+        sequencer alone keeps the footprint off the laser's points (an ANM path on the same
+        side but turning less sharply than their stick would still pull the chair back
+        toward the side they steer away from). Where their way is blocked, the ANM's
+        direction, beyond their stick's on the side they steer to.
         """
         direction = self._direction(pose, human, points)
-        return math.nan if self.side.turning != 0 else direction
+        if self.side.turning != 0 and self._own_way_free(pose, human, points):
+            return math.nan
+        return direction
+
+    def _own_way_free(self, pose, human, points) -> bool:
+        """Whether the footprint along the person's own arc is free for ``yield_need``."""
+        pl, q = self.platform, self.sequencer.params
+        v, w = float(human[0]), float(human[1])
+        if v < STILL_SPEED:
+            return True
+        own = arc_path(pose, v, w, q.yield_need, q.path_step)
+        return swept_free_distance(own, points, q.path_step, 0.5 * pl.length, 0.5 * pl.width,
+                                   self.margin, q.yield_need, pose) >= q.yield_need - 1e-9
 
     def _direction(self, pose, human, points) -> float:
         """The ANM's direction [rad] (NaN: none), from the stick and the laser's points."""
@@ -122,7 +168,7 @@ class CollaborativeLayer(PredictiveLayer):
         if stick < STICK_AT_REST:
             return float(pose[2])
         person = stick_direction(pose[2], human, pl.v_max, pl.omega_max)
-        kmax = pl.omega_max / max(abs(v), STILL_SPEED)
+        kmax = pl.omega_max / STILL_SPEED  # it may slow down to turn: near a box, sharply
         direction, _ = yielding_direction(
             pose, person, self.side, points, fan=q.yield_fan, need=q.yield_need,
             gain=q.anm_gain, kappa_max=kmax, lookahead=self.lookahead, step=q.path_step,

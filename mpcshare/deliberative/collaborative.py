@@ -114,10 +114,9 @@ class PersonSide:
         now = 0
         if abs(away) >= self.react_turn and abs(off) >= REACT_ANGLE and away * off > 0.0:
             now = 1 if away > 0 else -1
-        if now != 0 and self.side in (0, now):
-            self.turning = now
-        elif self.turning != 0 and not (turn * self.turning > 0.5 * self.react_turn):
-            self.turning = 0  # the turn let go of
+        # reacting while the stick leaves the course (at most about COURSE_TIME: the course
+        # catches up with a turn held on)
+        self.turning = now if self.side in (0, now) else 0
         if self.turning == 0:  # the course follows the stick while the person is not reacting
             self.course_dir += self.dir_smoothing * off
         self._forget()

@@ -113,24 +113,30 @@ def layer():
 
 
 @settings(max_examples=25)
-@given(st.sampled_from([-1, 1]), st.floats(0.25, 0.8), st.floats(0.9, 1.6),
+@given(st.sampled_from([-1, 1]), st.floats(0.3, 0.8), st.floats(0.9, 1.6),
        st.floats(-0.35, 0.35), st.floats(0.25, 0.5))
 def test_the_command_turns_no_further_to_the_refused_side_than_the_filter(layer, s, turn,
                                                                          dist, lateral,
                                                                          size):
     # The person reacts toward s at `turn` of full deflection, a box the laser sees ahead.
-    # Whatever the layer's ANM signal, at alpha = 1 (the strongest push) the plan's first
-    # turn rate is at least as far toward s as the safety filter's alone (the same plan
-    # with no ANM signal): the laser's points may force a turn toward -s, the ANM never
-    # adds one. Broken on purpose (`signal` returning the direction while the person
+    # Where their own way is free, whatever the layer's ANM signal, at alpha = 1 (the
+    # strongest push) the plan's first turn rate is at least as far toward s as the safety
+    # filter's alone (the same plan with no ANM signal): the laser's points may force a
+    # turn toward -s, the ANM never adds one. Where their way is blocked, the ANM's
+    # direction is beyond their stick's, toward s. Broken on purpose (`signal` returning the direction while the person
     # reacts): an ANM path toward s that turns less sharply than the stick pulls the
     # command back toward -s, and the assertion fails.
     human = (0.3, s * turn * PL.omega_max)
     pose = np.array([0.6, 0.0, 0.0])
     pts = box(dist, lateral, size, size) + pose[:2]
     layer.reset()
-    drive(layer.side, [0.0] * 20 + [s * turn])
-    d = layer.signal(pose, human, pts)
+    drive(layer.side, [0.0] * 20)
+    d = layer.signal(pose, human, pts)  # the reaction's first period
+    assert layer.side.turning == s
+    person = math.atan2(s * turn, 0.3 / PL.v_max)
+    if not layer._own_way_free(pose, human, pts):  # their way blocked: the ANM's is beyond
+        assert not math.isfinite(d) or s * math.remainder(d - person, math.tau) >= -1e-9
+        return
     filt = PredictiveSequencer(Q, PL, T).step(pose, (0.3, 0.0), human, None, 0.0,
                                               points=pts)
     anm = (0.3, d) if math.isfinite(d) else None

@@ -61,7 +61,8 @@ MAY_IMPORT: dict[str, tuple[str, ...]] = {
     "schemes": (),
     "scenario": ("deliberative", "sequencer", "safety", "schemes"),
     "predictive": ("scenario",),
-    "loop": ("predictive",),
+    "collaborative": ("predictive",),  # the predictive layers yielding to the person
+    "loop": ("collaborative",),
     "runspec": ("loop",),
     "analysis": ("loop",),
     "runner": ("analysis", "runspec"),
