@@ -123,9 +123,9 @@ def test_the_command_turns_no_further_to_the_refused_side_than_the_filter(layer,
     # strongest push) the plan's first turn rate is at least as far toward s as the safety
     # filter's alone (the same plan with no ANM signal): the laser's points may force a
     # turn toward -s, the ANM never adds one. Where their way is blocked, the ANM's
-    # direction is beyond their stick's, toward s. Broken on purpose (`signal` returning the direction while the person
-    # reacts): an ANM path toward s that turns less sharply than the stick pulls the
-    # command back toward -s, and the assertion fails.
+    # direction is beyond their stick's, toward s. Broken on purpose (`signal` returning
+    # the direction while the person reacts): an ANM path toward s that turns less sharply
+    # than the stick pulls the command back toward -s, and the assertion fails.
     human = (0.3, s * turn * PL.omega_max)
     pose = np.array([0.6, 0.0, 0.0])
     pts = box(dist, lateral, size, size) + pose[:2]
