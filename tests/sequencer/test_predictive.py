@@ -30,6 +30,7 @@ from mpcshare.sequencer.predictive.problem import (
 )
 from mpcshare.sequencer.predictive.sequencer import BRAKE, SHIFTED, PredictiveSequencer
 from mpcshare.world import World
+from mpcshare.world._geometry import CONTACT_TOL
 from mpcshare.world.obstacles import Circle
 
 PL = PlatformParams()
@@ -118,24 +119,70 @@ def test_turning_the_stick_lets_it_go_round():
 
 # -- the footprint constraint against the world's exact check --------------------------
 
+def near_boundary(t: float, s: float, corner: float) -> tuple[float, float]:
+    """A body-frame point ``s`` [m] outside the footprint's boundary (inside for s < 0).
+
+    ``t`` in [0, 1) picks the nearest boundary point along the perimeter; where that is a
+    corner (the last 10 % of each side's share), ``corner`` in [0, 1] turns the offset's
+    direction through the corner's quarter, so the corners' round regions are drawn too.
+    """
+    sides = ((HL, 0.0, 1.0, 0.0, HW), (0.0, HW, 0.0, 1.0, HL),
+             (-HL, 0.0, -1.0, 0.0, HW), (0.0, -HW, 0.0, -1.0, HL))
+    i, f = divmod(4.0 * t, 1.0)
+    cx, cy, nx, ny, half = sides[int(i) % 4]
+    if f < 0.9:  # along the side, offset along its outward normal
+        a = (2.0 * f / 0.9 - 1.0) * half
+        return cx + nx * s - ny * a, cy + ny * s + nx * a
+    # at the corner that ends the side, offset in a direction between the two normals
+    ex, ey = cx - ny * half, cy + nx * half
+    phi = math.atan2(ny, nx) + corner * 0.5 * math.pi
+    return ex + abs(s) * math.cos(phi), ey + abs(s) * math.sin(phi)
+
+
 @given(x=st.floats(-2, 2), y=st.floats(-2, 2), th=st.floats(-4, 4),
-       px=st.floats(-2.5, 2.5), py=st.floats(-2.5, 2.5), r=st.floats(0.001, 0.3),
-       face=st.integers(0, 3))
-def test_face_constraint_never_says_free_where_the_world_says_contact(x, y, th, px, py, r,
-                                                                      face):
-    # The optimizer's row for any face, at margin r, holding means the footprint keeps
-    # clear of a disc of radius r round the point: World says no contact.
+       t=st.floats(0, 1, exclude_max=True), s=st.floats(-0.05, 0.35),
+       corner=st.floats(0, 1), r=st.floats(0.001, 0.3), face=st.integers(0, 3))
+def test_face_constraint_never_says_free_where_the_world_says_contact(x, y, th, t, s, corner,
+                                                                      r, face):
+    """The optimizer's row for any face, at margin r, holding means the footprint keeps
+    clear of a disc of radius r round the point: World says no contact.
+
+    The points are drawn within 0.35 m of the footprint's boundary (sides and corners),
+    where the claim is tight (they found the exact tangency, c == r, where the world counts
+    the touch as contact). Break tried: face_rows' value made 0.2 m optimistic
+    (``c = ... - ext + 0.2``): this fails (the uniform 5 m box it used to draw from put 2 of
+    100 points that near, and passed).
+    """
+    bx, by = near_boundary(t, s, corner)
+    c0, s0 = math.cos(th), math.sin(th)
+    px, py = x + c0 * bx - s0 * by, y + s0 * bx + c0 * by
     pose = np.array([[x, y, th]])
     pts = np.array([[[px, py]]])
     c, _ = face_rows(pose, pts, np.array([[face]]), HL, HW)
     world = World([Circle(id="p", center=(px, py), radius=r)])
     corners = Unicycle(PL).footprint(pose[0])
-    if c[0, 0] >= r:
+    # A disc exactly tangent (c == r) touches, and touching within CONTACT_TOL is contact
+    # by the world's rule: the row says free only beyond that.
+    if c[0, 0] >= r + 2 * CONTACT_TOL:
         assert world.collides(corners) is None
         assert world.clearance(corners) > 0.0
     # and the selection's largest face value is the same test (box distance <= exact)
     best = face_values(pose, pts[0], HL, HW).max()
     assert best <= box_clearances(pose, pts[0], HL, HW)[0, 0] + 1e-12
+
+
+def test_near_boundary_points_are_where_they_are_drawn():
+    """The test's draw itself: a point drawn s >= 0 outside is at exact distance s; one
+    drawn inside is inside, at most |s| from the boundary."""
+    for t in np.linspace(0, 1, 97, endpoint=False):
+        for s in (-0.04, 0.0, 0.01, 0.2):
+            for corner in (0.0, 0.5, 1.0):
+                bx, by = near_boundary(float(t), s, corner)
+                d = box_clearances(np.zeros((1, 3)), np.array([[bx, by]]), HL, HW)[0, 0]
+                if s >= 0 or 4 * t % 1 >= 0.9:
+                    assert d == pytest.approx(abs(s), abs=1e-12)
+                else:
+                    assert -abs(s) - 1e-12 <= d <= 0.0
 
 
 def test_face_rows_gradient_matches_finite_differences():
@@ -172,29 +219,93 @@ def wall_problem(N=12, plant_substeps=10) -> PredictiveProblem:
                              plant_substeps=plant_substeps)
 
 
-@pytest.mark.parametrize("name, opts", [("sqp", {"qp": "daqp", "max_iter": 30,
-                                                 "reselect": False, "tol": 1e-7,
-                                                 "plant_poses": False}),
-                                        ("sqp", {"qp": "osqp", "max_iter": 30,
-                                                 "reselect": False, "tol": 1e-7,
-                                                 "plant_poses": False}),
-                                        ("ipopt", {}), ("sqpmethod", {}), ("fatrop", {}),
-                                        ("naive", {})])
-@pytest.mark.parametrize("plant", [10, 0])
-def test_casadi_solvers_reach_the_same_plan(name, opts, plant):
-    # From the same safe start (the stop), so that every solver holds the same faces; on
-    # the model with the plant's acceleration ramp and on the one without.
-    if name == "sqpmethod" and plant:
-        pytest.skip("sqpmethod's exact Hessian stalls on the ramp's |dv| "
-                    "(search_direction_becomes_too_small); it is not the default")
+_SQP = {"max_iter": 30, "reselect": False, "tol": 1e-7, "plant_poses": False}
+#: The solvers compared: name -> (backend, options).
+SOLVERS = {"sqp-daqp": ("sqp", {**_SQP, "qp": "daqp"}), "sqp-osqp": ("sqp", {**_SQP, "qp": "osqp"}),
+           "ipopt": ("ipopt", {}), "sqpmethod": ("sqpmethod", {}), "fatrop": ("fatrop", {}),
+           "naive": ("naive", {})}
+
+
+def scipy_plan(pr: PredictiveProblem, start: np.ndarray, K: int = 8) -> np.ndarray:
+    """The plan SciPy's SLSQP finds on the NumPy model, with the faces chosen at ``start``.
+
+    Independent of the CasADi solvers: the NumPy rollout and cost of the problem, the face
+    rows written here, SciPy's optimizer, finite-difference gradients.
+    """
+    from scipy.optimize import minimize
+
+    from mpcshare.sequencer.predictive.backends.base import face_data
+
+    pts, faces, lower = pr.select_points(pr.rollout(start)[1:], K)
+    nrm, ext = face_data(pr, pts, faces)
+    keep = np.isfinite(lower)
+    lo, hi = pr.bounds()
+    rate = pr.rate_limits()
+
+    def faces_clear(z):
+        x = pr.rollout(z.reshape(pr.N, 2))[1:]
+        ct, st = np.cos(x[:, 2])[:, None], np.sin(x[:, 2])[:, None]
+        dx, dy = pts[..., 0] - x[:, 0:1], pts[..., 1] - x[:, 1:2]
+        val = nrm[..., 0] * (ct * dx + st * dy) + nrm[..., 1] * (ct * dy - st * dx) - ext
+        return (val - lower)[keep]
+
+    def rates(z):
+        d = np.diff(np.vstack([pr.u0, z.reshape(pr.N, 2)]), axis=0)
+        return np.concatenate([(rate - d).ravel(), (rate + d).ravel()])
+
+    res = minimize(pr.cost, start.ravel(), method="SLSQP",
+                   bounds=list(zip(lo.ravel(), hi.ravel(), strict=True)),
+                   constraints=[{"type": "ineq", "fun": rates},
+                                {"type": "ineq", "fun": faces_clear}],
+                   options={"ftol": 1e-12, "maxiter": 200})
+    assert res.success, res.message
+    return res.x.reshape(pr.N, 2)
+
+
+@pytest.fixture(scope="module")
+def reference_costs():
+    """The optimum each solver must reach, by a method independent of it.
+
+    On the model without the plant's acceleration ramp (plant 0, smooth): SLSQP on the
+    NumPy model (:func:`scipy_plan`). With the ramp (plant 10, whose |dv| clamps are not
+    smooth, where finite differences stall SLSQP): the Gauss-Newton SQP with DAQP, a
+    different algorithm from IPOPT's interior point, which the others are held to.
+    """
+    out = {}
+    pr = wall_problem(plant_substeps=0)
+    out[0] = pr.cost(scipy_plan(pr, pr.braking_plan()))
+    pr = wall_problem(plant_substeps=10)
+    ramp = (PL.a_max * T, PL.alpha_max * T, 10)
+    backend, opts = SOLVERS["sqp-daqp"]
+    sol = make_solver(backend, pr.N, T, 8, ramp=ramp, **opts).solve(pr, pr.braking_plan())
+    assert sol.status == "solved" and pr.verify(sol.u)
+    out[10] = pr.cost(sol.u)
+    return out
+
+
+# sqpmethod is left out with the ramp: its exact Hessian stalls on the ramp's |dv|
+# (search_direction_becomes_too_small); it is not the default.
+@pytest.mark.slow
+@pytest.mark.parametrize("plant, name", [*((0, n) for n in SOLVERS),
+                                         *((10, n) for n in ("sqp-osqp", "ipopt", "fatrop",
+                                                             "naive"))])
+def test_casadi_solvers_reach_the_same_plan(plant, name, reference_costs):
+    """From the same safe start (the stop), so that every solver holds the same faces; on
+    the model with the plant's acceleration ramp and on the one without, each solver
+    reaches the optimum of a method independent of it (:func:`reference_costs`).
+
+    Break tried: IPOPT's tolerance loosened to 1e-1 (``nlp.py``): its row fails against
+    SLSQP (it passed when the reference was IPOPT itself).
+    """
     pr = wall_problem(plant_substeps=plant)
     start = pr.braking_plan()
     ramp = (PL.a_max * T, PL.alpha_max * T, plant) if plant else None  # the problem's plant
-    ref = make_solver("ipopt", pr.N, T, 8, ramp=ramp).solve(pr, start)
-    sol = make_solver(name, pr.N, T, 8, ramp=ramp, **opts).solve(pr, start)
-    assert sol.status == "solved" and ref.status == "solved"
-    assert pr.cost(ref.u) > 1e-3  # the wall binds
-    assert pr.cost(sol.u) == pytest.approx(pr.cost(ref.u), rel=1e-4)
+    backend, opts = SOLVERS[name]
+    sol = make_solver(backend, pr.N, T, 8, ramp=ramp, **opts).solve(pr, start)
+    assert sol.status == "solved"
+    ref = reference_costs[plant]
+    assert ref > 1e-3  # the wall binds
+    assert pr.cost(sol.u) == pytest.approx(ref, rel=1e-4)
     assert pr.verify(sol.u)
     assert pr.violation(sol.u) < 1e-6
 
@@ -223,17 +334,25 @@ def test_injected_failure_falls_back_to_the_shifted_plan_then_brakes():
 
 
 def test_a_crash_a_late_solve_and_nan_input_fall_back_with_finite_output():
+    """Every fallback's output is finite: U, the command, the plan and its poses.
+
+    Break tried: the brake plan of ``_finish`` made NaN when a problem was built (a crash or
+    a late solve, not bad input): this fails at the crash's output (it used to check only
+    the last, the NaN input's, and passed).
+    """
     seq = PredictiveSequencer(PredictiveParams(), PL, T)
     seq.solver = Raising()
-    out = seq.step((0, 0, 0), (0.2, 0.0), (0.3, 0.0), points=np.zeros((0, 2)))
-    assert out.fallback and out.status.startswith("error: RuntimeError")
+    crash = seq.step((0, 0, 0), (0.2, 0.0), (0.3, 0.0), points=np.zeros((0, 2)))
+    assert crash.fallback and crash.status.startswith("error: RuntimeError")
     late = PredictiveSequencer(dataclasses.replace(PredictiveParams(), deadline=1e-12), PL, T)
-    out = late.step((0, 0, 0), (0.2, 0.0), (0.3, 0.0), points=np.zeros((0, 2)))
-    assert out.fallback and out.status == f"late+{BRAKE}"
-    out = late.step((np.nan, 0, 0), (0.2, 0.0), (0.3, 0.0), points=np.zeros((0, 2)))
-    assert out.fallback and out.status.startswith("nonfinite_input")
-    for o in (out,):
-        assert np.isfinite(o.u).all() and np.isfinite(o.plan).all()
+    slow = late.step((0, 0, 0), (0.2, 0.0), (0.3, 0.0), points=np.zeros((0, 2)))
+    assert slow.fallback and slow.status == f"late+{BRAKE}"
+    bad = late.step((np.nan, 0, 0), (0.2, 0.0), (0.3, 0.0), points=np.zeros((0, 2)))
+    assert bad.fallback and bad.status.startswith("nonfinite_input")
+    for name, o in (("crash", crash), ("late", slow), ("nan input", bad)):
+        for what in ("u", "command", "u_h", "plan", "x"):
+            assert np.isfinite(getattr(o, what)).all(), (name, what)
+        assert o.plan[-1].tolist() == [0.0, 0.0], name  # ends at rest
     assert seq.fallbacks == 1 and late.fallbacks == 2
 
 
