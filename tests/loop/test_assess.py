@@ -160,14 +160,47 @@ def test_assess_bad_arguments_are_one_error_line(tmp_path, capsys, run, argv, ma
     assert not (out / "summary.json").exists()
 
 
-def test_assess_runs_the_predictive_scheme_too(tmp_path, run):
-    _, records, recording = run
-    bag = tmp_path / "r.bag"
-    n = 30
-    write_bag(bag, recording.scans[:n], recording.poses[:n], recording.commands[:n])
-    out = tmp_path / "out"
-    assert main(["assess", str(bag), "--out", str(out), "--scheme", "predictive",
+def _assessed(tmp_path, bag, scheme):
+    out = tmp_path / scheme
+    assert main(["assess", str(bag), "--out", str(out), "--scheme", scheme,
                  "--scenario", SCENARIO, "--no-figure"]) == 0
-    summary = json.loads((out / "summary.json").read_text())
+    with open(out / "trace.csv") as f:
+        rows = list(csv.DictReader(f))
+    return out, json.loads((out / "summary.json").read_text()), rows
+
+
+def _off_arc(rows) -> float:
+    """Largest angle [rad] between U's chord and theta + U_theta / 2 (either way along)."""
+    worst = 0.0
+    for r in rows:
+        ux, uy, ut, th = (float(r[k]) for k in ("u_x", "u_y", "u_theta", "theta"))
+        if math.hypot(ux, uy) > 1e-6:
+            off = math.remainder(math.atan2(uy, ux) - th - 0.5 * ut, math.pi)
+            worst = max(worst, abs(off))
+    return worst
+
+
+def test_assess_runs_the_predictive_scheme_too(tmp_path, run):
+    """With ``--scheme predictive`` every scan goes through the predictive layers.
+
+    Its sequencer's U is the arc of one (v, omega) command held over T (the chord along
+    theta + dtheta / 2), and its mediator's alpha is slewed (up at most 2/s, down at most
+    0.5/s): the paper's scheme on the same scans has U off the arc and alpha jumping
+    (eq. 5), so both checks tell the two apart. Break tried: ``if loop.predictive is not
+    None:`` made ``if False:`` in ``assess.py``: this fails (it used to check only the
+    echoed scheme name and the scan count, and passed).
+    """
+    _, _, recording = run
+    bag = tmp_path / "r.bag"
+    n = 120  # past B and up to C: the paper's alpha jumps there
+    write_bag(bag, recording.scans[:n], recording.poses[:n], recording.commands[:n])
+    out, summary, rows = _assessed(tmp_path, bag, "predictive")
     assert summary["scheme"] == "predictive" and summary["scans"] == n
     assert not (out / "assess.png").exists()
+    _, _, paper = _assessed(tmp_path, bag, "paper")
+    assert _off_arc(rows) < 1e-9 < _off_arc(paper)
+    T = load_scenario(SCENARIO).sim.T
+    da = np.diff([float(r["alpha"]) for r in rows])
+    assert da.max() <= 2.0 * T + 1e-9 and da.min() >= -0.5 * T - 1e-9
+    dp = np.diff([float(r["alpha"]) for r in paper])
+    assert dp.max() > 2.0 * T  # the check above tells the two apart
