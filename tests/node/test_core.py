@@ -7,6 +7,7 @@ and stick (:class:`SimulatedRobot`) and comparing with :class:`Loop` on the same
 from __future__ import annotations
 
 import ast
+import dataclasses
 import math
 from dataclasses import fields
 from pathlib import Path
@@ -178,16 +179,39 @@ def test_nan_axes_are_counted_and_zeroed_and_latch_until_neutral(doorway):
 
 @pytest.mark.parametrize("ranges", [0, 1, 360, 362])
 def test_a_scan_whose_ranges_do_not_match_its_angles_is_rejected_and_counted(doorway, ranges):
+    """A rejected scan is neither stored nor used: the node steps as its twin, which never
+    got it (0 ranges, 1, and one short of or past the 361 its angles ask).
+
+    The bad scan reads 0.3 m everywhere, an obstacle all round: used, it would change the
+    step, and its later stamp would keep the node from going stale. Break tried:
+    ``on_scan`` storing the scan before rejecting it: this fails for 0, 1, 360 and 362
+    ranges (it checked only the count and the fault, and passed for 1, 360 and 362).
+    """
     node, rob = _started(doorway)
+    twin, _ = _started(doorway)
     s = rob.sense()
     bad = LaserScan(s.scan.angle_min, s.scan.angle_max, s.scan.angle_increment,
-                    s.scan.range_min, s.scan.range_max, np.ones(ranges), time=s.t)
+                    s.scan.range_min, s.scan.range_max, np.full(ranges, 0.3), time=s.t)
     assert s.scan.ranges.size == 361
     assert node.on_scan(bad) is False
-    assert node.rejected["scan_ranges"] == 1
-    node.on_odom(s.pose, s.twist, s.t)
-    node.tick(s.t)  # the previous scan is still used, and ages
+    assert node.rejected["scan_ranges"] == 1 and sum(node.rejected.values()) == 1
+    for n in (node, twin):
+        n.on_odom(s.pose, s.twist, s.t)
+    assert node.tick(s.t) == twin.tick(s.t)  # the previous scan is still used, and ages
     assert node.status.fault == ""
+    got, want = dataclasses.asdict(node.record), dataclasses.asdict(twin.record)
+    assert got.keys() == want.keys()
+    for k in got.keys() - {"solve_us"}:  # the step's wall time aside
+        assert got[k] == want[k] or (got[k] != got[k] and want[k] != want[k]), k
+    # ... and ages from its own stamp: past the timeout both go stale at the same tick
+    # (the rejected scan, stamped later, would have kept the node fresh a period longer).
+    for dt in (doorway.sim.T, 1.5 * doorway.sim.T, 2.5 * doorway.sim.T):
+        for n in (node, twin):
+            n.on_odom(s.pose, s.twist, s.t + dt)
+            n.on_joy([0.0, 0.0], s.t + dt)
+        assert node.tick(s.t + dt) == twin.tick(s.t + dt)
+        assert node.status.fault == twin.status.fault, dt
+    assert "scan_stale" in node.status.fault
 
 
 def test_without_odometry_or_scan_the_command_is_zero(doorway):
