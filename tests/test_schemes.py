@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import csv
 import json
+import math
 import subprocess
 import sys
 
@@ -78,14 +80,29 @@ def test_cli_lists_schemes_and_rejects_an_unknown_one():
 
 
 def test_run_with_scheme_writes_the_new_summary_keys(tmp_path):
-    out = cli("run", "paper-obstacles", "--scheme", "predictive", "--mode", "human",
-              "--out", str(tmp_path))
+    """``--scheme predictive`` in collaborative mode runs the predictive layers.
+
+    Its summary counts the plan's fallbacks (None when no predictive sequencer ran), and
+    every U in the trace is the arc of one (v, omega) command held over T, the chord
+    along theta + U_theta / 2. Break tried: the loop's predictive layers forced off
+    (``predictive = False`` in ``Loop.__init__``): this fails (it ran ``--mode human``,
+    where no predictive code runs, and passed).
+    """
+    out = cli("run", "paper-obstacles", "--scheme", "predictive", "--mode", "collaborative",
+              "--set", "sim.t_max=4.0", "--out", str(tmp_path))
     assert out.returncode == 0, out.stderr
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["scheme"] == "predictive"
     for key in ("alpha_total_variation", "mean_intervention_m", "plan_fallbacks"):
         assert key in s
-    assert s["alpha_total_variation"] == 0.0  # the human alone: alpha = 0 throughout
+    assert isinstance(s["plan_fallbacks"], int)
+    with open(tmp_path / "trace.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == s["steps"] > 0
+    for r in rows:
+        ux, uy, ut, th = (float(r[k]) for k in ("u_x", "u_y", "u_theta", "theta"))
+        if math.hypot(ux, uy) > 1e-6:
+            assert abs(math.remainder(math.atan2(uy, ux) - th - 0.5 * ut, math.pi)) < 1e-9
 
 
 def test_runspec_scheme_sits_between_the_file_and_the_overrides():
