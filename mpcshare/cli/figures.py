@@ -54,6 +54,9 @@ def handle(args: argparse.Namespace) -> int:
     scripts = sorted(exp_dir.glob("fig*.py"),
                      key=lambda p: (int("".join(c for c in p.stem[3:].split("_")[0]
                                                 if c.isdigit()) or 0), p.stem))
+    if args.only is not None and not all(o.strip() for o in args.only):
+        raise InputError("argument", "--only", "an empty name, which every experiment "
+                         "matches: name one (fig6, fig9, ...)")
     if args.only:
         scripts = [p for p in scripts if any(o in p.stem for o in args.only)]
         if not scripts:
