@@ -438,6 +438,13 @@ ARG_VALUES = st.one_of(
 )
 
 
+#: Values that a slow verb (``bench``, ``figures``) must refuse before any work: names no
+#: section or figure has, and output targets no file can have.
+FAIL_FIRST_NAMES = ["", "\x00", "robot\x00", "nope", "fig99", "a\nb", "x" * 5000, "-1",
+                    "world,nope", "\x1b[2J"]
+FAIL_FIRST_TARGETS = ["", "\x00", "out\x00.json", "x" * 5000]
+
+
 @pytest.mark.parametrize("name", [v.name for v in VERBS if v.name not in ("run-map",)])
 @settings(FUZZ, max_examples=60)
 @given(data=st.data())
@@ -461,6 +468,30 @@ def test_argument_values(workspace, name, data):
     if opt in verb.writes:
         out = case / value if value.strip() else None  # the value is the target now
     run_case("argument values", verb, case, argv, out)
+
+
+SLOW_VALUES = [(v.name, opt, value) for v in VERBS if not v.quick
+               for opt in _options(v.command)
+               for value in (FAIL_FIRST_TARGETS if opt in v.writes else FAIL_FIRST_NAMES)]
+
+
+@pytest.mark.parametrize("name, opt, value", SLOW_VALUES,
+                         ids=[f"{n}{o}={v[:12]!r}" for n, o, v in SLOW_VALUES])
+def test_slow_verbs_refuse_bad_values_before_any_work(workspace, name, opt, value):
+    """``bench`` and ``figures`` (minutes when valid) refuse each bad value first: exit 2,
+    one error line, nothing written. (Their rows of :func:`test_argument_values` only ever
+    try a NUL byte, which a single check of every argument would catch.)"""
+    verb = VERB[name]
+    case = new_case(workspace, verb)
+    argv = [a.replace("{out}", str(case / "out")) for a in verb.argv]
+    if opt in argv:
+        argv[argv.index(opt) + 1] = value
+    else:
+        argv += [opt, value]
+    out = (case / value if value.strip() and "\x00" not in value else None) \
+        if opt in verb.writes else case / "out"
+    r = run_case("slow verbs' bad values", verb, case, argv, out)
+    assert r.rc == 2, (argv, r.err)
 
 
 # -- 4. corrupted bytes of every file a verb reads --------------------------------------------
@@ -522,9 +553,19 @@ def test_write_targets(workspace, name, opt, kind, what):
     if refused:
         assert r.rc == 2, (argv, r.err)
         assert f": {opt}: " in r.err, r.err
-    if what == "a file" and kind == "folder" or what == "a folder":
+    # The file in the way is never overwritten (unless it is a file target, taken); a
+    # refused call leaves the folder empty, and a folder target taken holds the outputs.
+    # (This read "... or kind == 'folder'", always true for a folder verb: a refused folder
+    # verb was never checked for leaving the folder empty.)
+    if refused or what != "a file":
         assert (case / "a-file").read_text() == "not a folder\n"
-        assert not any((case / "a-folder").iterdir()) or kind == "folder"
+    if refused:
+        assert not any((case / "a-folder").iterdir()), (argv, r.err)
+    elif what == "a folder":
+        assert r.rc in {0} | verb.ok, (argv, r.err)
+        if r.rc == 0:
+            names = {q.name for q in (case / "a-folder").iterdir()}
+            assert set(verb.produces) <= names, (argv, names)
 
 
 def _mount(folder: Path, options: str) -> None:
