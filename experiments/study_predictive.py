@@ -5,7 +5,7 @@ Collaborative mode, ``scheme = "predictive"``, the protective stop off throughou
 - **envelope**: paper-obstacles over the human's look-ahead 0.5, 0.7, 0.9, 1.2 m, tremor on
   (0.08 RMS, as the doorway and fault studies), seeds 0..49 each;
 - **limitation**: paper-limitation's Monte Carlo (the ditch's offset and the person's
-  steering drawn as in ``fig9_limitation.py``'s ``MC_RANGES``, seed 9);
+  steering: the first draws of fig. 9's spec, ``sweeps/fig9_montecarlo.toml``);
 - **doorway**: the doorway benchmark's layout (``sweeps/doorway.toml``: tremor, lapses, the
   door's axis as the route) over the door widths, three start offsets, heading 0;
 - **faults**: paper-obstacles with each fault kind from two onsets, for the rest of the run.
@@ -30,13 +30,13 @@ import numpy as np
 
 from mpcshare.markdown import dict_table
 from mpcshare.safety.faults import FAULT_KINDS
+from mpcshare.sweep import load_spec, toml_value
 from mpcshare.sweep.study import wilson_interval
 
 LOOKAHEADS = (0.5, 0.7, 0.9, 1.2)
 TREMOR = ("human.tremor_amplitude=0.08",)
-MC_RANGES = {"edge": (0.35, 0.80), "avoid_turn": (0.3, 1.0), "avoid_distance": (0.5, 1.5),
-             "lookahead": (0.8, 1.5)}  # fig9_limitation.py's
-DITCH_X, DITCH_WIDTH = (0.8, 4.0), 0.75
+#: Fig. 9's Monte Carlo, the one definition of its ranges and of the ditch they move.
+MC_SPEC = Path(__file__).resolve().parent / "sweeps" / "fig9_montecarlo.toml"
 DOOR_SET = ("human.tremor_amplitude=0.08", "human.lapse_rate=0.2", "human.lapse_duration=0.5",
             "human.route=[[1.0, 0.5], [1.0, 3.0]]", "sim.t_max=40.0")
 WIDTHS = (0.60, 0.65, 0.70, 0.80, 1.00)
@@ -46,13 +46,6 @@ SIZES = {"full": {"seeds": 50, "mc": 60, "door_seeds": 7, "fault_seeds": 1},
          "quick": {"seeds": 2, "mc": 2, "door_seeds": 1, "fault_seeds": 1}}
 
 
-def ditch(edge: float) -> tuple[str, ...]:
-    x0, x1 = DITCH_X
-    v = (f"[[{x0}, {edge:.4f}], [{x1}, {edge:.4f}], [{x1}, {edge + DITCH_WIDTH:.4f}], "
-         f"[{x0}, {edge + DITCH_WIDTH:.4f}]]")
-    return (f"obstacles.H.vertices={v}", f"human.dangers=[{v}]")
-
-
 def trials(size: dict[str, int]) -> list[tuple[str, str, str, int, tuple[str, ...]]]:
     """(group, cell, scenario, seed, overrides) of every trial."""
     out = []
@@ -60,13 +53,10 @@ def trials(size: dict[str, int]) -> list[tuple[str, str, str, int, tuple[str, ..
         for s in range(size["seeds"]):
             out.append(("envelope", f"look-ahead {la} m", "paper-obstacles", s,
                         TREMOR + (f"human.lookahead={la}",)))
-    rng = np.random.default_rng(9)
-    for i in range(size["mc"]):
-        d = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in MC_RANGES.items()}
-        out.append(("limitation", "Monte Carlo", "paper-limitation", i, ditch(d["edge"]) + (
-            f"human.avoid_turn={d['avoid_turn']:.4f}",
-            f"human.avoid_distance={d['avoid_distance']:.4f}",
-            f"human.lookahead={d['lookahead']:.4f}")))
+    mc = load_spec(MC_SPEC)  # its sample i: draw i of default_rng(9), keys in file order
+    for i, sample in enumerate(mc.samples[:size["mc"]]):
+        out.append(("limitation", "Monte Carlo", mc.scenario, i,
+                    tuple(f"{k}={toml_value(v)}" for k, v in sample.items())))
     for w in WIDTHS:
         for off in OFFSETS:
             for s in range(size["door_seeds"]):
