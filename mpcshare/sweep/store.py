@@ -39,13 +39,13 @@ import socket
 import sqlite3
 import subprocess
 import sys
-import tempfile
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, TextIO
 
+from mpcshare.atomic import temp_beside
 from mpcshare.errors import InputError
 from mpcshare.sweep.spec import Sweep, Trial, canonical_json
 from mpcshare.targets import check_file
@@ -223,12 +223,6 @@ def _db_message(e: sqlite3.Error) -> str:
     if "malformed" in text or "corrupt" in text:
         return f"the SQLite file is corrupt ({text}): restore it from a copy or start a new store"
     return text
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def _owner_alive(owner: str) -> bool:
@@ -564,8 +558,7 @@ class Store:
         check_csv_target(out)
         try:
             dest.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
-            os.fchmod(fd, 0o666 & ~_umask())  # the mode open() gives, not mkstemp's 0600
+            fd, tmp = temp_beside(dest, suffix=".tmp")
         except OSError as e:
             raise InputError(str(out), "--csv", f"cannot write: {e.strerror}") from None
         try:

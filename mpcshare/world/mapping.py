@@ -32,10 +32,19 @@ from typing import Annotated
 import numpy as np
 from pydantic import ConfigDict, Field
 
-from mpcshare.world.maps import OccupancyGrid
+from mpcshare.world.maps import (
+    MAX_MAP_CELLS,
+    MAX_RESOLUTION,
+    MIN_RESOLUTION,
+    OccupancyGrid,
+    cells_problem,
+    extent_problem,
+)
 from mpcshare.world.scan import LaserScan
 
-MAX_CELLS = 50_000_000  # a grid larger than this is refused (about 400 MB of float64)
+#: A grid larger than this is refused: the limit of :func:`~mpcshare.world.maps.load_map`,
+#: so that every map built here can be read back.
+MAX_CELLS = MAX_MAP_CELLS
 
 
 def _logit(p: float) -> float:
@@ -49,7 +58,8 @@ class MapParams:
     Attributes
     ----------
     resolution : float
-        Cell size in [m].
+        Cell size in [m], within the limits :func:`~mpcshare.world.maps.load_map` reads
+        (``MIN_RESOLUTION`` to ``MAX_RESOLUTION``).
     p_hit, p_miss : float
         Inverse sensor model: the occupancy probability a return gives its cell, and one a
         beam gives a cell it crosses (l_occ = logit(p_hit) > 0 > l_free = logit(p_miss)).
@@ -63,7 +73,7 @@ class MapParams:
     """
 
     __pydantic_config__ = ConfigDict(extra="forbid")
-    resolution: Annotated[float, Field(gt=0)] = 0.05
+    resolution: Annotated[float, Field(ge=MIN_RESOLUTION, le=MAX_RESOLUTION)] = 0.05
     p_hit: Annotated[float, Field(gt=0.5, lt=1)] = 0.7
     p_miss: Annotated[float, Field(gt=0, lt=0.5)] = 0.4
     occupied_thresh: Annotated[float, Field(gt=0.5, lt=1)] = 0.65
@@ -190,9 +200,12 @@ def _grid(scans: Sequence[LaserScan], params: MapParams) -> _Grid:
     ox, oy = math.floor(x0 / res) * res, math.floor(y0 / res) * res
     cols = int(math.floor((x1 - ox) / res)) + 1  # the cell holding x1 too
     rows = int(math.floor((y1 - oy) / res)) + 1
-    if rows * cols > MAX_CELLS:
-        raise ValueError(f"resolution: {rows} x {cols} cells is too large a grid (more than "
-                         f"{MAX_CELLS}); use a coarser resolution")
+    why = cells_problem(cols, rows)
+    if why is not None:
+        raise ValueError(f"resolution: {why}; use a coarser resolution")
+    why = extent_problem(res, cols, rows, (ox, oy))
+    if why is not None:
+        raise ValueError(f"resolution: {why}")
     return _Grid(ox, oy, res, rows, cols)
 
 

@@ -33,10 +33,9 @@ not the string PyYAML's YAML 1.1 makes of it). An image has at most
 from __future__ import annotations
 
 import math
-import os
 import re
-import secrets
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -44,6 +43,7 @@ from typing import Any, Literal
 import numpy as np
 import yaml
 
+from mpcshare.atomic import atomic_write_bytes
 from mpcshare.errors import InputError
 from mpcshare.world.params import MAX_COORDINATE
 
@@ -350,10 +350,37 @@ def _read_pgm(data: bytes, where: str) -> np.ndarray:
     return vals.reshape(h, w).astype(np.uint8)
 
 
+# -- the limits of a map: one set, for the maps read here and those `mpcshare map` builds --
+
+def resolution_problem(resolution: float) -> str | None:
+    """Why a cell size [m] is refused (outside [MIN_RESOLUTION, MAX_RESOLUTION]), or None."""
+    if math.isfinite(resolution) and MIN_RESOLUTION <= resolution <= MAX_RESOLUTION:
+        return None
+    return (f"must be in [{MIN_RESOLUTION:g}, {MAX_RESOLUTION:g}] m per cell, "
+            f"got {resolution:g}")
+
+
+def cells_problem(w: int, h: int) -> str | None:
+    """Why a grid of w x h cells is refused (more than MAX_MAP_CELLS), or None."""
+    if w * h <= MAX_MAP_CELLS:
+        return None
+    return (f"{w} x {h} pixels: a map has at most {MAX_MAP_CELLS} "
+            f"({math.isqrt(MAX_MAP_CELLS)} squared)")
+
+
+def extent_problem(resolution: float, w: int, h: int, origin: Sequence[float]) -> str | None:
+    """Why a grid reaching beyond MAX_COORDINATE [m] of the world's origin is refused."""
+    extent = resolution * max(w, h)
+    if max(abs(origin[0]), abs(origin[1])) + math.sqrt(2) * extent <= MAX_COORDINATE:
+        return None
+    return (f"the map ({extent:g} m across from origin {list(origin[:2])}) reaches beyond "
+            f"{MAX_COORDINATE:g} m")
+
+
 def _check_cells(w: int, h: int, where: str) -> None:
-    if w * h > MAX_MAP_CELLS:
-        raise InputError(where, "image", f"{w} x {h} pixels: a map has at most "
-                         f"{MAX_MAP_CELLS} ({math.isqrt(MAX_MAP_CELLS)} squared)")
+    why = cells_problem(w, h)
+    if why is not None:
+        raise InputError(where, "image", why)
 
 
 def _read_image(path: Path, where: str) -> np.ndarray:
@@ -448,11 +475,10 @@ def load_map(yaml_path: str | Path) -> OccupancyGrid:
     if not img_path.is_absolute():
         img_path = path.parent / img_path
     pixels = _read_image(img_path, where)
-    extent = f.resolution * max(pixels.shape)
     origin = f.origin
-    if max(abs(origin[0]), abs(origin[1])) + math.sqrt(2) * extent > MAX_COORDINATE:
-        raise InputError(where, "resolution", f"the map ({extent:g} m across from origin "
-                         f"{origin[:2]}) reaches beyond {MAX_COORDINATE:g} m")
+    why = extent_problem(f.resolution, pixels.shape[1], pixels.shape[0], origin)
+    if why is not None:
+        raise InputError(where, "resolution", why)
     return OccupancyGrid(
         pixels=np.flipud(pixels),
         resolution=f.resolution,
@@ -515,9 +541,9 @@ def _map_fields(doc: dict[str, Any], where: str) -> _MapFields:
     resolution = _number(doc, "resolution", where)
     if resolution <= 0:
         raise InputError(where, "resolution", f"must be > 0 [m/cell], got {resolution}")
-    if not MIN_RESOLUTION <= resolution <= MAX_RESOLUTION:
-        raise InputError(where, "resolution", f"must be in [{MIN_RESOLUTION:g}, "
-                         f"{MAX_RESOLUTION:g}] m per cell, got {resolution:g}")
+    why = resolution_problem(resolution)
+    if why is not None:
+        raise InputError(where, "resolution", why)
     if "origin" not in doc:
         raise InputError(where, "origin", "missing required key")
     origin = doc["origin"]
@@ -550,32 +576,6 @@ def _map_fields(doc: dict[str, Any], where: str) -> _MapFields:
 
 
 # -- writing -------------------------------------------------------------------------------
-
-
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to a fresh temporary file beside ``path``, then rename it over ``path``.
-
-    The temporary file is created with mode 0o666 less the umask, as ``open`` would.
-    """
-    while True:
-        tmp = path.parent / f".{path.name}.{secrets.token_hex(6)}.tmp"
-        try:
-            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-            break
-        except FileExistsError:  # pragma: no cover - a 48-bit name collision
-            continue
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
 
 
 def save_map(grid: OccupancyGrid, yaml_path: str | Path) -> Path:
@@ -619,8 +619,8 @@ def save_map(grid: OccupancyGrid, yaml_path: str | Path) -> Path:
     }
     text = yaml.safe_dump(doc, sort_keys=False, default_flow_style=None)
     try:
-        _atomic_write_bytes(ipath, header + np.ascontiguousarray(img).tobytes())
-        _atomic_write_bytes(ypath, text.encode("utf-8"))
+        atomic_write_bytes(ipath, header + np.ascontiguousarray(img).tobytes())
+        atomic_write_bytes(ypath, text.encode("utf-8"))
     except FileNotFoundError:
         raise InputError(str(yaml_path), "(file)", "no such folder") from None
     except OSError as e:

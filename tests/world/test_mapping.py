@@ -138,9 +138,10 @@ def test_map_command_writes_what_load_map_reads_back_exactly(tmp_path, capsys, v
 
 
 @pytest.mark.parametrize("argv,match", [
-    (["--resolution", "0"], "--resolution: must be > 0"),
-    (["--resolution", "nan"], "--resolution: must be > 0"),
-    (["--resolution", "1e-5"], "too large a grid"),
+    (["--resolution", "0"], "--resolution: must be in [0.001, 100]"),
+    (["--resolution", "nan"], "--resolution: must be in [0.001, 100]"),
+    (["--resolution", "1e-5"], "--resolution: must be in [0.001, 100]"),
+    (["--resolution", "0.001"], "a map has at most"),  # the grid the map's readers refuse
 ])
 def test_map_command_bad_arguments(tmp_path, capsys, argv, match):
     _, scans, poses = recording(n=5)
