@@ -118,7 +118,8 @@ class RunResult:
     fallbacks : int
         Sequencer steps that fell back to the unconstrained solution.
     backend, horizon
-        The sequencer's backend and horizon M.
+        The sequencer that ran and its horizon (:attr:`Loop.sequencer_name`: the paper
+        sequencer's backend and M, or ``predictive:SOLVER[+QP]`` and its N).
     final_state : UnicycleState
         The platform's state after the last step (pose in [m, m, rad], v, omega).
     fault : str or None
@@ -286,6 +287,21 @@ class Loop:
         self.inputs: list[HumanInput] = []
 
     @property
+    def sequencer_name(self) -> str:
+        """The sequencer that runs: the paper's backend, or ``predictive:SOLVER[+QP]``."""
+        if self.predictive is None:
+            return self.scenario.sequencer.backend
+        p = self.scenario.predictive
+        return f"predictive:{p.solver}" + (f"+{p.qp}" if p.solver == "sqp" else "")
+
+    @property
+    def sequencer_horizon(self) -> int:
+        """The horizon of the sequencer that runs: M, or the predictive plan's N stages."""
+        if self.predictive is None:
+            return int(self.scenario.sequencer.horizon)
+        return int(self.scenario.predictive.horizon)
+
+    @property
     def pose(self) -> np.ndarray:
         """The platform's pose X(k) as (3,) [m, m, rad]."""
         s = self.state
@@ -405,7 +421,7 @@ class Loop:
                             else int(self.predictive.sequencer.fallbacks)),
             plans=(None if self.predictive is None
                    else list(self.predictive.plans[: len(records)])),
-            backend=sc.sequencer.backend, horizon=sc.sequencer.horizon,
+            backend=self.sequencer_name, horizon=self.sequencer_horizon,
             final_state=self.state, fault=self.fault,
             inputs=list(self.inputs[: len(records)]),
             protective_stops=(None if self.guard.protective is None

@@ -36,10 +36,11 @@ from mpcshare.scenario import (
     Scenario,
     apply_overrides,
     load_scenario,
+    override_error_key,
     validate_scenario,
     validation_to_input_error,
 )
-from mpcshare.schemes import SCHEMES, scheme_of, settings_of
+from mpcshare.schemes import SCHEMES, get_scheme, scheme_of, settings_of
 from mpcshare.sequencer import BackendNotFound
 
 __all__ = ["RunSpec"]
@@ -122,11 +123,17 @@ class RunSpec:
         elif overrides:
             doc = apply_overrides(_document(sc), settings_of(scheme_of(_document(sc),
                                                                        overrides)))
-            sc = _validated(apply_overrides(doc, overrides), sc.source, "--set")
+            doc = apply_overrides(doc, overrides)
+            try:
+                sc = _validated(doc, sc.source, "--set")
+            except InputError as e:
+                raise InputError("--set", override_error_key(e.key, doc, overrides),
+                                 e.message) from None
         args = [(key, flag, getattr(self, name)) for name, (key, flag) in _ARGUMENT_KEYS.items()
                 if getattr(self, name) is not None]
         if not args:
             return sc
+        _refuse_paper_sequencer_args(sc, self.mode, [flag for _, flag, _ in args])
         doc = _document(sc)
         for key, _, value in args:
             node = doc
@@ -171,6 +178,27 @@ class RunSpec:
             "mode": self.mode, "seed": int(self.seed), "overrides": list(self.overrides),
             "backend": self.backend, "horizon": self.horizon, "scheme": self.scheme,
         }
+
+
+#: What sets the predictive sequencer, for the error that refuses the paper sequencer's flags.
+_PREDICTIVE_KEYS = {
+    "--horizon": "its horizon is --set predictive.horizon=N",
+    "--sequencer": "its solver is --set predictive.solver=sqp|ipopt|sqpmethod "
+                   "(and the QP inside sqp --set predictive.qp=daqp|osqp)",
+}
+
+
+def _refuse_paper_sequencer_args(sc: Scenario, mode: str, flags: list[str]) -> None:
+    """Refuse ``--horizon`` / ``--sequencer`` where the paper's sequencer does not run.
+
+    In collaborative mode a scheme with predictive layers steps the predictive MPC, not the
+    sequencer those flags set: taken silently, they would change nothing but the summary.
+    """
+    if mode != "collaborative" or get_scheme(sc.scheme).layers != "predictive":
+        return
+    flag = flags[0]
+    raise InputError("argument", flag, f"the {sc.scheme} scheme runs the predictive "
+                     f"sequencer, which {flag} does not set: {_PREDICTIVE_KEYS[flag]}")
 
 
 def _document(sc: Scenario) -> dict[str, Any]:
