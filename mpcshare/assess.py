@@ -13,7 +13,9 @@ Per scan (one row of ``trace.csv``, :data:`ASSESS_COLUMNS`): the pose; the recor
 derived) command; U_h, U_c, U; P_h, P_c, d_h, d_c, alpha, phase (:class:`AssessRecord`);
 the footprint's clearance to the scan's returns (0 when a return lies inside it); whether
 the recorded motion, held straight, would hit a return within the mediator's look-ahead
-(``would_hit``: d_h below the look-ahead while moving) and when (``ttc_s`` = d_h / v);
+(``would_hit``: the free distance down the straight corridor along U_h, the paper
+mediator's d_h, below the look-ahead while moving; the same for every scheme) and when
+(``ttc_s`` = that distance / v);
 ``intervention_m`` = |U - U_h| (position part); ``stopped``: U_h moves but U keeps less
 than :data:`STOP_FRACTION` of its step (the assist would have held the platform).
 """
@@ -37,6 +39,8 @@ from mpcshare.world.recordings import Recording
 
 #: ``stopped``: U keeps less than this fraction of U_h's position step.
 STOP_FRACTION = 0.1
+#: ``command_source`` of a recording with neither poses nor a command.
+NO_MOTION_SOURCE = "at rest (no poses, no command)"
 
 
 @dataclass(frozen=True)
@@ -97,6 +101,7 @@ class AssessResult:
     T: float
     wall_time_s: float
     lookahead: float
+    warnings: tuple[str, ...] = ()
 
     def column(self, name: str) -> np.ndarray:
         """One trace column as an array."""
@@ -134,7 +139,21 @@ def recorded_commands(rec: Recording, platform: Any) -> tuple[np.ndarray, str]:
         out = np.array([joystick_to_command(HumanInput(0.0, float(a), float(b), True), platform)
                         for a, b in rec.commands]).reshape(-1, 2)
         return out, f"joy {rec.topics.get('cmd', '')}"
+    if rec.pose_source == "none":  # every pose is (0, 0, 0): there is no motion to derive
+        return np.zeros((len(rec), 2)), NO_MOTION_SOURCE
     return motion_between_poses(rec), "motion between poses"
+
+
+def assessment_warnings(rec: Recording, command_source: str) -> tuple[str, ...]:
+    """What makes an assessment of this recording say little, in words for its reader."""
+    if command_source == NO_MOTION_SOURCE:
+        return ("the recording has no poses and no command: every scan is taken at rest at "
+                "(0, 0, 0), so U_h is zero and nothing here says what the assist would have "
+                "done while driving (give --odom, or --cmd, if the recording has them)",)
+    if rec.pose_source == "none":
+        return ("the recording has no poses: every scan is taken at (0, 0, 0), so the "
+                "returns are not placed in the world and the clearances ignore the motion",)
+    return ()
 
 
 def motion_between_poses(rec: Recording) -> np.ndarray:
@@ -209,6 +228,9 @@ def assess(
         v_h, w_h = float(cmds[k, 0]), float(cmds[k, 1])
         u_h = arc_increment(pose[2], v_h, w_h, T)
         d = delib.step(scan, pose, u_h, goal, mode=mode)
+        # The recorded motion held straight: the paper mediator's corridor along U_h, the
+        # same whatever the scheme (the predictive one measures along a predicted arc).
+        d_straight = float(d.d_h)
         points = scan.hit_points()
         if loop.predictive is not None:  # the predictive scheme's mediator and sequencer
             d, s = loop.predictive.step(d, pose, (float(state[k, 0]), float(state[k, 1])),
@@ -222,7 +244,7 @@ def assess(
         clear = footprint_clearance(plant.footprint(pose), points)
         step_h = math.hypot(u_h[0], u_h[1])
         moving = step_h >= NO_MOTION
-        hit = bool(moving and d.d_h < lookahead)
+        hit = bool(moving and d_straight < lookahead)
         speed = abs(v_h)
         out.append(AssessRecord(
             k=k, t=float(scan.time), x=float(pose[0]), y=float(pose[1]), theta=float(pose[2]),
@@ -233,7 +255,7 @@ def assess(
             p_h=float(d.p_h), p_c=float(d.p_c), d_h=float(d.d_h), d_c=float(d.d_c),
             alpha=float(d.alpha), phase=d.phase, theta_c=float(d.theta_c),
             blocked=bool(d.blocked), clearance=clear, would_hit=hit,
-            ttc_s=float(d.d_h / speed) if hit and speed > 0 else math.inf,
+            ttc_s=d_straight / speed if hit and speed > 0 else math.inf,
             intervention_m=float(math.hypot(u[0] - u_h[0], u[1] - u_h[1])),
             stopped=bool(moving and math.hypot(u[0], u[1]) < STOP_FRACTION * step_h),
             solver_status=s.status, solve_us=float(s.solve_us),
@@ -242,9 +264,9 @@ def assess(
             progress(1)
     wall = time.perf_counter() - t0
     return AssessResult(recording=rec, records=out, command_source=source, mode=mode,
-                        scheme=scheme, backend=sc.sequencer.backend,
-                        horizon=sc.sequencer.horizon, T=T, wall_time_s=wall,
-                        lookahead=lookahead)
+                        scheme=scheme, backend=loop.sequencer_name,
+                        horizon=loop.sequencer_horizon, T=T, wall_time_s=wall,
+                        lookahead=lookahead, warnings=assessment_warnings(rec, source))
 
 
 def _finite(x: float) -> float | None:
@@ -290,6 +312,7 @@ def summarize_assessment(res: AssessResult) -> dict[str, Any]:
         "blocked_fraction": float(np.mean(col("blocked"))) if n else 0.0,
         "wall_time_s": res.wall_time_s,
         "speedup": (dur / res.wall_time_s) if res.wall_time_s > 0 and dur > 0 else None,
+        "warnings": list(res.warnings),
         "sequencer": {
             "backend": res.backend,
             "horizon": res.horizon,

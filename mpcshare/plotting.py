@@ -9,8 +9,7 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -22,8 +21,10 @@ import numpy as np  # noqa: E402
 from matplotlib import patches  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
 
 from mpcshare.analysis import alpha_total_variation  # noqa: E402
+from mpcshare.atomic import temp_beside  # noqa: E402
 from mpcshare.execution.plant import footprint_corners  # noqa: E402
 from mpcshare.loop import RunResult  # noqa: E402
 from mpcshare.scenario import Scenario  # noqa: E402
@@ -230,7 +231,7 @@ def plot_runs_and_outcome_maps(
 def save_figure(fig: Figure, path: str | Path, dpi: int = 130) -> None:
     """Save a figure whole or not at all (temporary file, then rename), and close it."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    fd, tmp = temp_beside(path, suffix=path.suffix)  # the suffix tells savefig the format
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=dpi)
@@ -242,32 +243,149 @@ def save_figure(fig: Figure, path: str | Path, dpi: int = 130) -> None:
         plt.close(fig)
 
 
-def animate_run(res: RunResult, path: str | Path, every: int = 2, fps: int = 15) -> None:
+#: Who perceives an obstacle, as the legend of an animation says it (``_perception_style``).
+_WHO_LABEL = {"laser only": "seen by the laser only", "human only": "seen by the person only",
+              "both": "seen by both", "nobody": "seen by nobody"}
+
+
+def _obstacle_points(sc: Scenario) -> np.ndarray:
+    """(n, 2) points whose bounding box holds every drawn obstacle (maps excluded) [m]."""
+    pts: list[Sequence[float]] = []
+    for ob in sc.obstacles:
+        if isinstance(ob, Circle):
+            cx, cy = ob.center
+            pts += [(cx - ob.radius, cy - ob.radius), (cx + ob.radius, cy + ob.radius)]
+        elif isinstance(ob, Polygon | Hole):
+            pts += [tuple(v) for v in ob.vertices]
+        elif isinstance(ob, Wall):
+            pts += [tuple(ob.start), tuple(ob.end)]
+        elif isinstance(ob, Doorway):
+            pts += [p for seg in doorway_segments(ob) for p in seg]
+    return np.asarray(pts, dtype=float).reshape(-1, 2)
+
+
+def _draw_grids(ax: Any, sc: Scenario, lo: np.ndarray, hi: np.ndarray,
+                pt_per_m: float) -> bool:
+    """Draw the occupied cells of the scenario's maps inside [lo, hi]; whether any were.
+
+    ``pt_per_m``: the axes' scale in [points / m], so that a cell is drawn its own size.
+    """
+    if not any(isinstance(ob, GridMap) for ob in sc.obstacles):
+        return False
+    from mpcshare.world.world import World
+
+    grids = World.from_scenario(sc).grids
+    drawn = False
+    for ob in sc.obstacles:
+        g = grids.get(ob.id) if isinstance(ob, GridMap) else None
+        if g is None:
+            continue
+        rows, cols = np.nonzero(g.occupied)
+        c, s = math.cos(g.origin[2]), math.sin(g.origin[2])
+        u, v = (cols + 0.5) * g.resolution, (rows + 0.5) * g.resolution
+        x, y = g.origin[0] + c * u - s * v, g.origin[1] + s * u + c * v
+        keep = (x >= lo[0]) & (x <= hi[0]) & (y >= lo[1]) & (y <= hi[1])
+        st = _perception_style(ob, sc.laser.height)
+        ax.scatter(x[keep], y[keep], s=(g.resolution * pt_per_m) ** 2, marker="s",
+                   c=st["fc"], lw=0, zorder=1)
+        drawn = drawn or bool(np.any(keep))
+    return drawn
+
+
+def _animation_handles(sc: Scenario, plans: bool) -> list[Any]:
+    """The legend of an animation: who perceives what (``_perception_style``), the rest."""
+    handles, seen = [], set()
+    for ob in sc.obstacles:
+        st = _perception_style(ob, sc.laser.height)
+        key = (st["who"], isinstance(ob, Hole))
+        if key in seen:
+            continue
+        seen.add(key)
+        label = _WHO_LABEL[st["who"]] + (" (a hole)" if isinstance(ob, Hole) else "")
+        handles.append(patches.Patch(fc=st["fc"], ec=st["ec"], hatch=st["hatch"], alpha=0.8,
+                                     ls="--" if isinstance(ob, Hole) else "-", label=label))
+    handles += [patches.Patch(fc="tab:cyan", ec="k", alpha=0.7, label="platform"),
+                Line2D([], [], color="k", lw=1.2, label="path so far")]
+    if plans:
+        handles.append(Line2D([], [], color="tab:purple", lw=1.0, label="plan, ending at rest"))
+    return handles + [Line2D([], [], ls="", marker="o", color="k", ms=5, label="start"),
+                      Line2D([], [], ls="", marker="*", color="tab:green", ms=10,
+                             label="goal")]
+
+
+def _scene_box(res: RunResult) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(lo, hi) of what an animation shows, and the window (lo, hi) a map is drawn in [m].
+
+    Every obstacle, the path, start and goal, 0.3 m around; a map only where it is within
+    2 m of the path (a building would make the platform a dot). The box is widened about
+    its centre to an aspect ratio within 1:3 and 3:2.
+    """
+    sc = res.scenario
+    near = np.vstack([_trajectory(res).reshape(-1, 2),
+                      np.array([sc.start[:2], sc.goal[:2]], dtype=float)])
+    win_lo, win_hi = near.min(axis=0) - 2.0, near.max(axis=0) + 2.0
+    obs = _obstacle_points(sc)
+    pts = np.vstack([near, obs]) if len(obs) else near
+    lo, hi = pts.min(axis=0) - 0.3, pts.max(axis=0) + 0.3
+    if any(isinstance(ob, GridMap) for ob in sc.obstacles):
+        lo, hi = np.minimum(lo, win_lo), np.maximum(hi, win_hi)
+    size = np.maximum(hi - lo, 1.0)
+    size = np.maximum(size, [size[1] / 1.5, size[0] / 3.0])
+    mid = (lo + hi) / 2
+    return mid - size / 2, mid + size / 2, win_lo, win_hi
+
+
+def _animation_axes(res: RunResult, plans: bool) -> tuple[Any, Any, np.ndarray]:
+    """The figure of an animation, framed on the scene: every obstacle, the path, the goal.
+
+    The axes are sized to the scene's box (:func:`_scene_box`) at equal scale, so that the
+    scene, not a margin, fills the frame; the legend sits below them.
+    """
+    sc = res.scenario
+    lo, hi, win_lo, win_hi = _scene_box(res)
+    handles = _animation_handles(sc, plans)
+    ncol = 4
+    aw = 7.1  # axes width [in]; the rest of the 8 in is the y label's
+    ah = aw * (hi[1] - lo[1]) / (hi[0] - lo[0])
+    bottom, top, left = 0.6 + 0.22 * math.ceil(len(handles) / ncol), 0.35, 0.75
+    width, height = 8.0, ah + bottom + top
+    fig = plt.figure(figsize=(width, height))
+    ax = fig.add_axes((left / width, bottom / height, aw / width, ah / height))
+    _draw_grids(ax, sc, win_lo, win_hi, aw * 72.0 / (hi[0] - lo[0]))
+    draw_world(ax, sc)
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])  # the box's aspect is the axes': equal scale, no margin
+    fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 0.0), ncol=ncol,
+               fontsize=7, frameon=False)
+    return fig, ax, _trajectory(res)
+
+
+def animate_run(res: RunResult, path: str | Path, every: int = 2, fps: int = 15,
+                progress: Callable[[int, int], Any] | None = None) -> None:
     """Write the run as a GIF (matplotlib animation, pillow writer).
 
-    A run of the predictive scheme also shows each step's plan: its path and the footprint
-    where it ends at rest.
+    Framed on the scene (every obstacle, the path, start and goal), with a legend of who
+    perceives which obstacle; the last step is always the last frame. A run of the
+    predictive scheme also shows each step's plan: its path and the footprint where it ends
+    at rest. ``progress(frame, frames)`` is called as each frame is written.
     """
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     sc = res.scenario
-    fig, ax = plt.subplots(figsize=(7, 4), layout="constrained")
-    draw_world(ax, sc)
-    xy = _trajectory(res)
-    pad = 0.8
-    ax.set_xlim(min(xy[:, 0].min(), sc.goal[0]) - pad, max(xy[:, 0].max(), sc.goal[0]) + pad)
-    ax.set_ylim(min(xy[:, 1].min(), sc.goal[1]) - pad, max(xy[:, 1].max(), sc.goal[1]) + pad)
+    plans = getattr(res, "plans", None)  # the predictive scheme's plans, drawn if there
+    fig, ax, xy = _animation_axes(res, bool(plans))
     (trail,) = ax.plot([], [], color="k", lw=1.2)
     w, ln = sc.platform.width, sc.platform.length
     body = patches.Rectangle((0, 0), ln, w, fc="tab:cyan", ec="k", alpha=0.7)
     ax.add_patch(body)
-    text = ax.text(0.01, 0.98, "", transform=ax.transAxes, va="top", fontsize=8)
-    frames = list(range(0, len(res.records), every)) or [0]
-    plans = getattr(res, "plans", None)  # the predictive scheme's plans, drawn if there
+    n = len(res.records)
+    frames = sorted({*range(0, n, every), n - 1}) if n else [0]
     (plan_line,) = ax.plot([], [], color="tab:purple", lw=1.0)
     plan_end = patches.Rectangle((0, 0), ln, w, fc="none", ec="tab:purple", lw=0.8)
     plan_end.set_visible(False)
     ax.add_patch(plan_end)
+    scheme = f", {sc.scheme} scheme" if res.mode == "collaborative" else ""
+    head = f"{sc.name} ({res.mode}{scheme}, seed {res.seed})"
 
     def update(i: int) -> Any:
         r = res.records[min(i, len(res.records) - 1)]
@@ -284,27 +402,24 @@ def animate_run(res: RunResult, path: str | Path, every: int = 2, fps: int = 15)
         corner = (r.x - c * ln / 2 + s * w / 2, r.y - s * ln / 2 - c * w / 2)
         body.set_xy(corner)
         body.set_angle(math.degrees(r.theta))
-        text.set_text(f"k={r.k}  t={r.t:.1f} s  alpha={r.alpha:.2f}  {r.phase}")
-        return trail, body, text, plan_line, plan_end
+        end = f"; {res.termination}" if i == n - 1 else ""
+        ax.set_title(f"{head}: k={r.k}  t={r.t:.1f} s  alpha={r.alpha:.2f}  {r.phase}{end}",
+                     fontsize=8)
+        return trail, body, plan_line, plan_end
 
     anim = FuncAnimation(fig, update, frames=frames, blit=False)
     path = Path(path)
-    fd, name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    fd, name = temp_beside(path, suffix=path.suffix)
     os.close(fd)
     tmp = Path(name)  # a fresh name: two runs into one folder never share a temporary GIF
     try:
-        anim.save(tmp, writer=PillowWriter(fps=fps))
-        os.chmod(tmp, 0o666 & ~_umask())
+        anim.save(tmp, writer=PillowWriter(fps=fps),
+                  progress_callback=None if progress is None
+                  else (lambda i, n: progress(i + 1, n)))
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
         plt.close(fig)
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 # -- studies (experiments/study_*.py) ---------------------------------------------------------
@@ -680,13 +795,14 @@ def plot_assessment(res: Any, max_points: int = 150_000, title: str = "") -> Fig
     if pts:
         p = np.vstack(pts)
         ax.scatter(p[:, 0], p[:, 1], s=0.3, c="0.55", lw=0, rasterized=True,
-                   label=f"returns (every {every}. scan)" if every > 1 else "returns")
+                   label=f"returns of every {_ordinal(every)} scan" if every > 1
+                   else "returns")
     col = res.column
     x, y, alpha = col("x"), col("y"), col("alpha")
     if len(x) > 1:
         seg = np.stack([np.column_stack([x[:-1], y[:-1]]), np.column_stack([x[1:], y[1:]])],
                        axis=1)
-        lc = LineCollection(seg, cmap="viridis", norm=plt.Normalize(0.0, 1.0), lw=2.2,
+        lc = LineCollection(seg, cmap="viridis", norm=plt.Normalize(0.0, 1.0), lw=1.6,
                             zorder=2)
         lc.set_array(alpha[:-1])
         ax.add_collection(lc)
@@ -694,16 +810,18 @@ def plot_assessment(res: Any, max_points: int = 150_000, title: str = "") -> Fig
     corr = col("phase") == "correction"
     stop = col("stopped")
     hit = col("would_hit")
-    if np.any(hit):
-        ax.scatter(x[hit], y[hit], s=3, c="tab:orange", lw=0, zorder=1,
-                   label=f"recorded motion meets a return within {res.lookahead:g} m "
-                         f"({int(hit.sum())})")
+    if np.any(hit) and len(x) > 1:  # a halo wider than the path, under it: both show
+        ax.add_collection(LineCollection(seg[hit[:-1]], colors="tab:orange", lw=7.0,
+                                         alpha=0.45, zorder=1.5, capstyle="round"))
+        ax.plot([], [], color="tab:orange", lw=7.0, alpha=0.45,
+                label=f"recorded motion, held straight, meets a return within "
+                      f"{res.lookahead:g} m ({_scans(int(hit.sum()))})")
     if np.any(corr):
-        ax.scatter(x[corr], y[corr], s=14, marker="^", c="tab:blue", zorder=3,
-                   label=f"assist corrects ({int(corr.sum())})")
+        ax.scatter(x[corr], y[corr], s=14, marker="^", c="tab:blue", zorder=4,
+                   label=f"assist corrects ({_scans(int(corr.sum()))})")
     if np.any(stop):
-        ax.scatter(x[stop], y[stop], s=30, marker="X", c="tab:red", zorder=4,
-                   label=f"assist stops ({int(stop.sum())})")
+        ax.scatter(x[stop], y[stop], s=30, marker="X", c="tab:red", zorder=5,
+                   label=f"assist stops ({_scans(int(stop.sum()))})")
     if len(x):
         ax.plot(x[0], y[0], "o", c="k", ms=6, label="start")
     ax.set_aspect("equal")
@@ -711,10 +829,28 @@ def plot_assessment(res: Any, max_points: int = 150_000, title: str = "") -> Fig
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.legend(loc="best", fontsize=7, markerscale=1.5)
-    ax.set_title(title or f"{Path(rec.source).name}: {len(rec)} scans, {res.scheme} scheme "
-                 f"({res.command_source})", fontsize=9)
-    fig.tight_layout()
+    fig.suptitle(title or f"{Path(rec.source).name}: {len(rec)} scans, {res.scheme} scheme; "
+                 f"U_h: {res.command_source}", fontsize=9)  # the figure's width: room
+    import textwrap
+
+    # Said where the figure is looked at, in a band of its own under the axes.
+    lines = [line for w in getattr(res, "warnings", ())
+             for line in textwrap.wrap("warning: " + w, 115)]
+    if lines:
+        fig.text(0.02, 0.01, "\n".join(lines), va="bottom", ha="left", fontsize=8,
+                 color="tab:red")
+    fig.tight_layout(rect=(0.0, 0.025 * len(lines) + (0.01 if lines else 0.0), 1.0, 1.0))
     return fig
+
+
+def _scans(n: int) -> str:
+    return f"{n} scan" if n == 1 else f"{n} scans"
+
+
+def _ordinal(n: int) -> str:
+    """``2nd``, ``3rd``, ``11th``, ``21st``: the English ordinal of a count."""
+    suffix = "th" if 10 <= n % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{suffix}"
 
 
 def plot_building_trials(grid: Any, groups: Sequence[tuple[str, Sequence[dict[str, Any]]]],

@@ -12,7 +12,7 @@ import csv
 import io
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -123,15 +123,24 @@ def simulate(
     overrides: Sequence[str] = (),
     backend: str | None = None,
     horizon: int | None = None,
+    progress: Callable[[int, int], Any] | None = None,
 ) -> tuple[RunResult, dict[str, Any]]:
     """Run one :class:`~mpcshare.runspec.RunSpec` to its end; return the result and summary.
 
     ``spec`` is a RunSpec, or the scenario of one built from the other arguments. Bad
     input raises :class:`~mpcshare.errors.InputError` (:meth:`RunSpec.make_loop`).
+    ``progress(steps_done, most_steps)`` is called after each step (``most_steps``: t_max
+    over T, where a timeout ends the run).
     """
     if not isinstance(spec, RunSpec):
         spec = RunSpec(spec, mode, seed, tuple(overrides), backend, horizon)
-    res = spec.make_loop().run()
+    loop = spec.make_loop()
+    if progress is None:
+        res = loop.run()
+    else:
+        most = int(math.ceil(loop.scenario.sim.t_max / loop.T - 1e-9))
+        done = iter(range(1, 1 << 62))
+        res = loop.run(on_step=lambda _: progress(next(done), most))
     return res, summarize(res)
 
 
@@ -186,6 +195,18 @@ def summary_row(s: dict[str, Any]) -> dict[str, Any]:
         "min clearance [m]": s["min_clearance_m"], "mean alpha": s["mean_alpha"],
         "max alpha": s["max_alpha"], "correction fraction": s["correction_fraction"],
     }
+
+
+def run_label(summary: dict[str, Any], *extra: str) -> str:
+    """Which run a summary is, for a console line.
+
+    ``paper-obstacles [collaborative, paper scheme, seed 0]``: the scheme is named, since
+    the scenario's name alone does not say which one ran.
+    """
+    scheme = summary.get("scheme")
+    parts = [summary["mode"], *([f"{scheme} scheme"] if scheme else []),
+             f"seed {summary['seed']}", *extra]
+    return f"{summary['scenario']} [{', '.join(parts)}]"
 
 
 def describe(summary: dict[str, Any]) -> str:

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import sys
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -19,16 +22,48 @@ def add_run_args(p: argparse.ArgumentParser) -> None:
     ``--set``.
     """
     p.add_argument("scenario", help="built-in name (see `mpcshare scenarios`) or a TOML file")
-    p.add_argument("--mode", choices=list(MODES), default="collaborative")
-    p.add_argument("--sequencer", dest="backend", default=None,
-                   help="riccati, casadi, osqp, qpsolvers:NAME")
-    p.add_argument("--horizon", type=int, default=None, help="sequencer horizon M")
-    p.add_argument("--seed", type=int, default=0)
+    add_layer_args(p)
+    p.add_argument("--seed", type=int, default=0,
+                   help="seeds the laser's noise and the human model (default: 0)")
     p.add_argument("--scheme", default=None,
-                   help="shared-control scheme (see `mpcshare scenarios --schemes`); "
-                        "the scenario's own by default")
+                   help="shared-control scheme (see `mpcshare scenarios --schemes`; "
+                        "default: the scenario's, else predictive)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scenario value by dotted key (repeatable)")
+                   help="override a scenario value by dotted key (repeatable; default: none)")
+
+
+def add_layer_args(p: argparse.ArgumentParser) -> None:
+    """Add ``--mode``, ``--sequencer`` and ``--horizon`` (``run``, ``drive``, ``assess``)."""
+    p.add_argument("--mode", choices=list(MODES), default="collaborative",
+                   help="who drives: both, the human alone, the ANM alone "
+                        "(default: collaborative)")
+    p.add_argument("--sequencer", dest="backend", default=None, metavar="BACKEND",
+                   help="the paper sequencer's backend: riccati, casadi, osqp, "
+                        "qpsolvers:NAME (default: the scenario's sequencer.backend, riccati; "
+                        "the predictive scheme's is --set predictive.solver=...)")
+    p.add_argument("--horizon", type=int, default=None, metavar="M",
+                   help="the paper sequencer's horizon M (default: the scenario's "
+                        "sequencer.horizon, 1; the predictive scheme's is "
+                        "--set predictive.horizon=N)")
+
+
+@contextlib.contextmanager
+def progress_bar(desc: str, unit: str) -> Iterator[Callable[[int, int], None]]:
+    """A tqdm bar on stderr, shown only on a terminal: yields ``update(done, total)``.
+
+    The total may be learnt late (a GIF's frame count) or be an upper bound (a run's
+    steps up to t_max: the bar stops where the run ends). The bar is cleared at the end.
+    """
+    from tqdm import tqdm
+
+    with tqdm(desc=desc, unit=unit, disable=not sys.stderr.isatty(), leave=False,
+              dynamic_ncols=True) as bar:
+        def update(done: int, total: int) -> None:
+            if bar.total != total:
+                bar.total = total
+            bar.update(done - bar.n)
+
+        yield update
 
 
 def write_run_outputs(out: str | Path, res: Any, summary: dict[str, Any]) -> None:

@@ -16,25 +16,29 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
         "assess", help="run the deliberative layer and the sequencer open-loop on a recording")
     sp.add_argument("recording", help="ROS 1 .bag, ROS 2 bag folder, or CARMEN log (.gz)")
     sp.add_argument("--out", required=True, help="output folder")
-    sp.add_argument("--scan", default=None, help="scan topic (or CARMEN message)")
-    sp.add_argument("--odom", default=None, help="odometry topic, or /tf")
-    sp.add_argument("--cmd", default=None, help="command topic (Twist, TwistStamped or Joy)")
+    sp.add_argument("--scan", default=None,
+                    help="scan topic, or CARMEN message (default: the LaserScan topic with "
+                         "the most messages)")
+    sp.add_argument("--odom", default=None,
+                    help="odometry topic, or /tf (default: the Odometry topic, else /tf)")
+    sp.add_argument("--cmd", default=None,
+                    help="command topic: Twist, TwistStamped or Joy (default: the one of "
+                         "those types, else the motion between poses)")
     from mpcshare.schemes import scheme_names
 
     sp.add_argument("--scheme", default="paper",
-                    help=f"shared-control scheme: {', '.join(scheme_names())}")
+                    help=f"shared-control scheme: {', '.join(scheme_names())} (default: paper)")
     sp.add_argument("--scenario", default=DEFAULT_SCENARIO,
                     help="scenario whose platform and layer parameters are used "
-                         f"(default {DEFAULT_SCENARIO}; its obstacles are not)")
-    sp.add_argument("--mode", choices=["collaborative", "human", "anm"],
-                    default="collaborative")
-    sp.add_argument("--sequencer", dest="backend", default=None,
-                    help="riccati, casadi, osqp, qpsolvers:NAME")
-    sp.add_argument("--horizon", type=int, default=None, help="sequencer horizon M")
+                         f"(default: {DEFAULT_SCENARIO}; its obstacles are not)")
+    from mpcshare.cli._common import add_layer_args
+
+    add_layer_args(sp)
     sp.add_argument("--set", dest="overrides", action="append", default=[],
-                    metavar="KEY=VALUE", help="override a scenario value (repeatable)")
+                    metavar="KEY=VALUE",
+                    help="override a scenario value (repeatable; default: none)")
     sp.add_argument("--period", type=float, default=None,
-                    help="scan period [s] for a recording without time stamps (0.2)")
+                    help="scan period [s] for a recording without time stamps (default: 0.2)")
     sp.add_argument("--no-figure", action="store_true", help="skip assess.png")
     return sp
 
@@ -70,6 +74,8 @@ def handle(args: argparse.Namespace) -> int:
               leave=False) as bar:
         res = assess(rec, loop, scheme=args.scheme, progress=bar.update)
     summary = summarize_assessment(res)
+    for text in res.warnings:  # before the outputs, which carry them too
+        print(f"warning: {args.recording}: {text}", file=sys.stderr)
     out = Path(args.out)
     try:
         out.mkdir(parents=True, exist_ok=True)

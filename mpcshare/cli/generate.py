@@ -6,6 +6,10 @@ import argparse
 import dataclasses
 from typing import Any
 
+#: Most scenes one call writes (each is two files and a validated route): far more than a
+#: study draws, far fewer than would fill a disk or hold every generator in memory.
+MAX_COUNT = 10_000
+
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     """Add ``generate`` to the subcommands."""
@@ -19,8 +23,10 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     sp.add_argument("kind", choices=["field", "corridor", "two-perception"],
                     help="two-perception: a laser-only box on the person's way and a hazard "
                          "only the person sees beside or across the laser's detour")
-    sp.add_argument("--seed", type=int, default=0)
-    sp.add_argument("--count", type=int, default=1, help="how many scenes (default 1)")
+    sp.add_argument("--seed", type=int, default=0,
+                    help="seed of the scenes' generator (default: 0)")
+    sp.add_argument("--count", type=int, default=1,
+                    help=f"how many scenes, at most {MAX_COUNT} (default: 1)")
     sp.add_argument("--driver", choices=["route", "straight"], default=None,
                     help="fields and corridors: the person follows a route round what they "
                          "see, or heads straight (default route)")
@@ -39,33 +45,35 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 def handle(args: argparse.Namespace) -> int:
     """Write the scenes; print one line per scene (its file and what is in it)."""
-    from pathlib import Path
+    import os
 
     from mpcshare.errors import InputError
     from mpcshare.generate import GenerationError, SceneParams
     from mpcshare.sweep.scenes import write_scenes
+    from mpcshare.targets import check_folder
 
-    if args.count < 1:
-        raise InputError("argument", "--count", "must be >= 1")
+    if not 1 <= args.count <= MAX_COUNT:  # before any work: spawn(n) alone holds n generators
+        raise InputError("argument", "--count", f"must be in [1, {MAX_COUNT}], got {args.count}")
     if args.seed < 0:
         raise InputError("argument", "--seed", "must be >= 0")
     if not 0.0 <= args.tremor <= 1.0:
         raise InputError("argument", "--tremor", "must be in [0, 1]")
     scene = SceneParams(tremor_amplitude=args.tremor)
     params = _params(args, scene)
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise InputError(str(out), "--out", "not a folder")
+    if os.path.isfile(args.out):  # (never raises: a bad path is check_folder's to say)
+        raise InputError(args.out, "--out", "not a folder")
+    out = check_folder(args.out, "--out")  # before the first scene, not after it
+    from mpcshare.scenario import load_scenario
+
+    def said(f: Any) -> None:  # each scene as it is written, not all at the end
+        print(f"{f.path}: {load_scenario(f.path).description}", flush=True)
+
     try:
-        files = write_scenes(out, args.kind, args.count, args.seed, params)
+        write_scenes(out, args.kind, args.count, args.seed, params, on_file=said)
     except GenerationError as e:
         raise InputError("argument", args.kind, str(e)) from None
     except OSError as e:
         raise InputError(str(out), "--out", e.strerror or "cannot write") from None
-    from mpcshare.scenario import load_scenario
-
-    for f in files:
-        print(f"{f.path}: {load_scenario(f.path).description}")
     return 0
 
 

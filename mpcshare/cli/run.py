@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from mpcshare.cli._common import add_run_args, run_spec, write_run_outputs
+from mpcshare.cli._common import add_run_args, progress_bar, run_spec, write_run_outputs
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
@@ -20,11 +20,12 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 def handle(args: argparse.Namespace) -> int:
     """One run, its trace and summary; a collision is an outcome (exit 0)."""
-    from mpcshare.runner import describe, simulate
+    from mpcshare.runner import describe, run_label, simulate
     from mpcshare.targets import check_folder, write_error
 
     check_folder(args.out, "--out")  # before the run, not after it
-    res, summary = simulate(run_spec(args))
+    with progress_bar("run", "step") as bar:
+        res, summary = simulate(run_spec(args), progress=bar)
     gif = Path(args.out) / "run.gif"
     try:  # a GIF of an earlier run must not sit beside this run's outputs
         gif.unlink(missing_ok=True)
@@ -35,12 +36,13 @@ def handle(args: argparse.Namespace) -> int:
         from mpcshare import plotting
 
         try:
-            plotting.animate_run(res, gif)
+            with progress_bar("run.gif", "frame") as bar:
+                plotting.animate_run(res, gif, progress=bar)
         except OSError as e:  # a full disk: the trace and summary stand, the GIF is not left
             raise write_error(gif, "--out", e) from None
     s = summary
     print(
-        f"{s['scenario']} [{s['mode']}, seed {s['seed']}]: {describe(s)} after {s['steps']} steps"
+        f"{run_label(s)}: {describe(s)} after {s['steps']} steps"
         f" ({s['sim_time_s']:.1f} s simulated in {s['wall_time_s']:.2f} s);"
         f" max alpha {s['max_alpha']:.2f}; outputs in {args.out}"
     )

@@ -16,7 +16,7 @@ import inspect
 import sys
 import threading
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -81,7 +81,8 @@ def _draw_key(kind: str, n: int, seed: int, params: Any, prefix: str) -> str:
 
 
 def write_scenes(folder: str | Path, kind: str, n: int, seed: int, params: Any = None,
-                 prefix: str | None = None) -> list[SceneFile]:
+                 prefix: str | None = None,
+                 on_file: Callable[[SceneFile], None] | None = None) -> list[SceneFile]:
     """Draw ``n`` scenes of one kind and write them as scenario files under ``folder``.
 
     Scene ``i`` is drawn from ``numpy.random.default_rng(seed).spawn(n)[i]`` (as
@@ -91,7 +92,8 @@ def write_scenes(folder: str | Path, kind: str, n: int, seed: int, params: Any =
 
     A folder remembers what it was drawn from (``.{prefix}.drawn``: :func:`_draw_key`):
     when that and every file are unchanged, the scenes are not drawn again (a kind whose
-    check runs the person alone takes minutes for a few hundred).
+    check runs the person alone takes minutes for a few hundred). ``on_file`` is called with
+    each scene as soon as its files are written (or found unchanged).
     """
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
@@ -102,8 +104,11 @@ def write_scenes(folder: str | Path, kind: str, n: int, seed: int, params: Any =
     if stamp.is_file() and stamp.read_text() == key and all(
             (out / f"{m}.toml").is_file() and (out / f"{m}-human-world.toml").is_file()
             for m in names):
-        return [SceneFile(m, prefix, out / f"{m}.toml", out / f"{m}-human-world.toml")
+        kept = [SceneFile(m, prefix, out / f"{m}.toml", out / f"{m}-human-world.toml")
                 for m in names]
+        for f in kept if on_file is not None else ():
+            on_file(f)
+        return kept
     files = []
     for i, rng in enumerate(np.random.default_rng(seed).spawn(n)):
         sc = generate(kind, rng, params, name=f"{prefix}-{i}")
@@ -111,6 +116,8 @@ def write_scenes(folder: str | Path, kind: str, n: int, seed: int, params: Any =
         _write_if_changed(path, scenario_to_toml(sc))
         _write_if_changed(human_path, scenario_to_toml(human_world(sc)))
         files.append(SceneFile(sc.name, prefix, path, human_path))
+        if on_file is not None:
+            on_file(files[-1])
     atomic_write_text(stamp, key)
     return files
 
