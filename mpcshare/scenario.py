@@ -25,6 +25,7 @@ import json
 import math
 import re
 import tomllib
+from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -397,6 +398,26 @@ def _set_dotted(doc: dict[str, Any], key: str, value: Any) -> None:
         node = node[part]
 
 
+def override_error_key(key: str, doc: dict[str, Any], overrides: Sequence[str]) -> str:
+    """An error's key as the ``--set`` items wrote it: ``obstacles.door.width``, not ``.0.``.
+
+    Validation names list items by index; where an override addressed the obstacle by its
+    id, the error says the id, so that the key is the one the user typed.
+    """
+    parts = key.split(".")
+    if len(parts) < 2 or parts[0] != "obstacles" or not parts[1].isdigit():
+        return key
+    items = doc.get("obstacles")
+    i = int(parts[1])
+    if not isinstance(items, list) or i >= len(items) or not isinstance(items[i], dict):
+        return key
+    oid = str(items[i].get("id", ""))
+    typed = {o.split("=", 1)[0].strip() for o in overrides}
+    if oid and any(t == f"obstacles.{oid}" or t.startswith(f"obstacles.{oid}.") for t in typed):
+        return ".".join(["obstacles", oid, *parts[2:]])
+    return key
+
+
 def apply_overrides(doc: dict[str, Any], overrides: list[str] | tuple[str, ...]) -> dict[str, Any]:
     """Return a copy of a scenario document with ``KEY=VALUE`` overrides applied.
 
@@ -498,7 +519,8 @@ def load_scenario(
     try:
         sc = _validate(doc, str(path))
     except InputError as e:
-        raise InputError("--set", e.key, e.message) from None
+        raise InputError("--set", override_error_key(e.key, doc, overrides), e.message) \
+            from None
     sc._source = str(path)
     return sc
 

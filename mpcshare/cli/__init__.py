@@ -37,6 +37,13 @@ COMMANDS: tuple[str, ...] = (
 )
 
 
+#: What ``mpcshare --help`` says first (plain text: the help does not render reST).
+DESCRIPTION = ("mpcshare: collaborative shared control of a mobile platform (a joystick and "
+               "a laser-based navigation module), the paper's three layers in simulation, on "
+               "recordings and on ROS. `mpcshare COMMAND --help` gives each command's options "
+               "and defaults.")
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse that reports a usage problem as one ``error:`` line, exit 2."""
 
@@ -47,7 +54,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand (one per module in :data:`COMMANDS`)."""
-    parser = _Parser(prog="mpcshare", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="mpcshare", description=DESCRIPTION)
     from mpcshare import __version__
 
     parser.add_argument("--version", action="version", version=f"mpcshare {__version__}")

@@ -11,12 +11,16 @@ from typing import Any
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     """Add ``bench`` to the subcommands."""
+    from mpcshare.bench import SECTIONS  # the one list: its error names the same sections
+
     sp = sub.add_parser("bench", help="benchmark the layers and the sequencer backends")
-    sp.add_argument("--quick", action="store_true")
-    sp.add_argument("--json", default=None, metavar="FILE")
-    sp.add_argument("--only", action="append", default=None,
-                    help="sections: world, execution, human, deliberative, sequencer, loop, "
-                         "predictive, node, ros (needs ROS 1)")
+    sp.add_argument("--quick", action="store_true",
+                    help="fewer repetitions, smaller sizes (a smoke test, not a measurement)")
+    sp.add_argument("--json", default=None, metavar="FILE",
+                    help="also write the rows as JSON to FILE (default: none)")
+    names = ", ".join(f"{s} (needs ROS 1)" if s == "ros" else s for s in SECTIONS)
+    sp.add_argument("--only", action="append", default=None, metavar="SECTION",
+                    help=f"run only this section (repeatable; default: all): {names}")
     return sp
 
 

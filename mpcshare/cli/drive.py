@@ -14,9 +14,11 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     sp = sub.add_parser("drive", help="drive a scenario yourself (joystick or keyboard)")
     add_run_args(sp)
     g = sp.add_mutually_exclusive_group()
-    g.add_argument("--joystick", type=int, default=None, metavar="N")
-    g.add_argument("--keyboard", action="store_true")
-    sp.add_argument("--record", default=None, metavar="FILE")
+    g.add_argument("--joystick", type=int, default=None, metavar="N",
+                   help="drive with joystick N (default: the first joystick, else the keys)")
+    g.add_argument("--keyboard", action="store_true", help="drive with the arrow keys")
+    sp.add_argument("--record", default=None, metavar="FILE",
+                    help="write the session as JSON Lines to FILE (default: none)")
     sp.add_argument("--steps", type=int, default=None, help=argparse.SUPPRESS)
     return sp
 
@@ -43,7 +45,7 @@ def handle(args: argparse.Namespace) -> int:
     """Drive a scenario with a joystick or the keyboard."""
     from mpcshare.drive import drive_session
     from mpcshare.drive.record import check_writable
-    from mpcshare.runner import describe
+    from mpcshare.runner import describe, run_label
 
     spec = run_spec(args)
     steps = getattr(args, "steps", None)
@@ -61,6 +63,6 @@ def handle(args: argparse.Namespace) -> int:
             f"{1e3 * sc.sim.T:.0f} ms, {rt['late_steps']} late steps"
             if rt["mean_period_s"] is not None else "")
     rec = f"; recording in {args.record}" if args.record else ""
-    print(f"{s['scenario']} [{s['mode']}, seed {s['seed']}, {out.header['source']}]: "
+    print(f"{run_label(s, out.header['source'])}: "
           f"{describe(s)} after {s['steps']} steps ({s['sim_time_s']:.1f} s){pace}{rec}")
     return 0

@@ -19,9 +19,10 @@ from mpcshare.errors import InputError
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     """Add ``figures`` to the subcommands."""
     sp = sub.add_parser("figures", help="regenerate the paper's figures from fresh runs")
-    sp.add_argument("--out", default="figures")
+    sp.add_argument("--out", default="figures", help="output folder (default: figures)")
     sp.add_argument("--quick", action="store_true", help="fewer trials (for tests)")
-    sp.add_argument("--only", action="append", default=None, help="run only these experiments")
+    sp.add_argument("--only", action="append", default=None, metavar="NAME",
+                    help="run only this experiment, e.g. fig6 (repeatable; default: all)")
     return sp
 
 

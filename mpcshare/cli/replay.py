@@ -10,8 +10,8 @@ from typing import Any
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     """Add ``replay`` to the subcommands."""
     sp = sub.add_parser("replay", help="re-run the loop on a recorded session")
-    sp.add_argument("file")
-    sp.add_argument("--out", required=True)
+    sp.add_argument("file", help="a session recorded by `mpcshare drive --record`")
+    sp.add_argument("--out", required=True, help="output folder (trace.csv, summary.json)")
     return sp
 
 
@@ -19,7 +19,7 @@ def handle(args: argparse.Namespace) -> int:
     """Re-run a recorded session; write run's outputs. Exit 1 if it differs from the recording."""
     from mpcshare.cli._common import write_run_outputs
     from mpcshare.drive.record import compare_traces, read_session, replay_session
-    from mpcshare.runner import describe, trace_csv
+    from mpcshare.runner import describe, run_label, trace_csv
     from mpcshare.targets import check_folder
 
     check_folder(args.out, "--out")
@@ -29,7 +29,7 @@ def handle(args: argparse.Namespace) -> int:
 
     diff = compare_traces(session.trace_csv, trace_csv(res))
     s = summary
-    head = (f"replay of {args.file}: {s['scenario']} [{s['mode']}, seed {s['seed']}]: "
+    head = (f"replay of {args.file}: {run_label(s)}: "
             f"{describe(s)} after {s['steps']} steps")
     if diff is None and res.termination == session.termination:
         print(f"{head}; matches the recording step for step (every column but solve_us); "

@@ -9,8 +9,9 @@ from typing import Any
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     """Add ``scenarios`` to the subcommands."""
     sp = sub.add_parser("scenarios", help="list the built-in scenarios")
-    sp.add_argument("--keys", action="store_true", help="list every --set KEY instead")
-    sp.add_argument("--schemes", action="store_true",
+    what = sp.add_mutually_exclusive_group()  # one list at a time: never one silently
+    what.add_argument("--keys", action="store_true", help="list every --set KEY instead")
+    what.add_argument("--schemes", action="store_true",
                     help="list the shared-control schemes and the keys each sets instead")
     return sp
 

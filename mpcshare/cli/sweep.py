@@ -32,12 +32,16 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                                "[--csv OUT.csv]")
     sp.add_argument("spec", help="sweep spec TOML, or `export`")
     sp.add_argument("rest", nargs="*", help=argparse.SUPPRESS)
-    sp.add_argument("--store", default=None, help="SQLite store (resumable)")
+    sp.add_argument("--store", default=None,
+                    help="SQLite store, resumable (no default: a sweep needs one)")
     sp.add_argument("--workers", type=int, default=None,
                     help="0 or 1: serial; default: all CPUs")
-    sp.add_argument("--dask", default=None, metavar="local|tcp://HOST:PORT")
+    sp.add_argument("--dask", default=None, metavar="local|tcp://HOST:PORT",
+                    help="run the trials on Dask: a local cluster or a running scheduler "
+                         "(default: a process pool)")
     sp.add_argument("--csv", default=None,
-                    help="export to this CSV after the sweep (or the export target)")
+                    help="export to this CSV after the sweep, or the export's target "
+                         "(default: none; an export without it prints to stdout)")
     return sp
 
 
