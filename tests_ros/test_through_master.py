@@ -278,6 +278,7 @@ def test_killing_the_scan_publisher_stops_the_platform_within_the_braking_bound(
 
 
 @pytest.mark.parametrize("arg", ["--set=safety.nope=1", "_safety/joystick_timeout:=-1.0",
+                                 "_safety/joystick_timeout:=abc",
                                  "_joy/deadzone:=1.5"])
 def test_a_bad_parameter_is_one_error_line_and_exit_2(master, ns, arg):
     proc = subprocess.run(mpcshare_cmd("ros", "node", arg), env=_env(master, ns),

@@ -27,32 +27,48 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p = rs.add_parser("node", help="the shared-control node (scan, joy, odom in; cmd_vel out)")
     p.add_argument("scenario", nargs="?", default=None,
                    help="platform and parameters (default: ~scenario, else paper-doorway)")
-    p.add_argument("--mode", choices=["collaborative", "human", "anm"], default=None)
+    p.add_argument("--mode", choices=["collaborative", "human", "anm"], default=None,
+                   help="who drives (default: ~mode, else collaborative)")
     p.add_argument("--scheme", default=None,
                    help="shared-control scheme (default: ~scheme, else the scenario's)")
     p.add_argument("--set", dest="overrides", action="append", default=[],
-                   metavar="KEY=VALUE", help="override a scenario value (after ~ params)")
+                   metavar="KEY=VALUE",
+                   help="override a scenario value, after ~ params (default: none)")
+    _add_master_wait(p)
     p.set_defaults(ros_func=_cmd_node)
 
     p = rs.add_parser("sim", help="a simulated robot: /clock, scan, odom, joy; drives cmd_vel")
     p.add_argument("scenario", help="built-in name or a TOML file")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="the human model's seed (default: 0)")
     p.add_argument("--set", dest="overrides", action="append", default=[],
-                   metavar="KEY=VALUE")
+                   metavar="KEY=VALUE", help="override a scenario value (default: none)")
     p.add_argument("--wait", type=float, default=1.0,
                    help="lock-step: wall seconds to wait for each cmd_vel (default 1)")
     p.add_argument("--rate", type=float, default=None,
-                   help="run F times faster than real time, not in lock-step")
-    p.add_argument("--out", default=None, help="write trajectory.csv and summary.json here")
-    p.add_argument("--scan-topic", default="scan")
+                   help="run F times faster than real time, not in lock-step "
+                        "(default: lock-step)")
+    p.add_argument("--out", default=None,
+                   help="write trajectory.csv and summary.json here (default: none)")
+    p.add_argument("--scan-topic", default="scan", help="(default: scan)")
+    _add_master_wait(p)
     p.set_defaults(ros_func=_cmd_sim)
 
     p = rs.add_parser("latency", help="scan -> cmd_vel latency of a running node")
-    p.add_argument("--count", type=int, default=300)
-    p.add_argument("--scheme", default="paper", help="the node's scheme: paper, predictive")
-    p.add_argument("--json", default=None, metavar="FILE")
+    p.add_argument("--count", type=int, default=300, help="scans to time (default: 300)")
+    p.add_argument("--scheme", default="paper",
+                   help="the node's scheme: paper, predictive (default: paper)")
+    p.add_argument("--json", default=None, metavar="FILE",
+                   help="also write the timings as JSON (default: none)")
     p.set_defaults(ros_func=_cmd_latency)
     return sp
+
+
+def _add_master_wait(p: argparse.ArgumentParser) -> None:
+    from mpcshare.ros.master import MASTER_WAIT
+
+    p.add_argument("--master-wait", type=float, default=MASTER_WAIT, metavar="S",
+                   help="seconds to wait for the ROS master to answer at ROS_MASTER_URI "
+                        f"(default: {MASTER_WAIT:g}; 0: at once; inf: as long as it takes)")
 
 
 def handle(args: argparse.Namespace) -> int:
@@ -61,9 +77,13 @@ def handle(args: argparse.Namespace) -> int:
 
 
 def _cmd_node(args: argparse.Namespace) -> int:
+    from mpcshare.errors import InputError
     from mpcshare.ros.node import main_node
 
-    return main_node(args.scenario, args.mode, tuple(args.overrides), args.scheme)
+    if not args.master_wait >= 0:
+        raise InputError("argument", "--master-wait", "must be >= 0 s (inf: wait for ever)")
+    return main_node(args.scenario, args.mode, tuple(args.overrides), args.scheme,
+                     master_wait=args.master_wait)
 
 
 def _cmd_sim(args: argparse.Namespace) -> int:
@@ -74,8 +94,11 @@ def _cmd_sim(args: argparse.Namespace) -> int:
         raise InputError("argument", "--wait", "must be > 0 s")
     if args.rate is not None and not args.rate > 0:
         raise InputError("argument", "--rate", "must be > 0")
+    if not args.master_wait >= 0:
+        raise InputError("argument", "--master-wait", "must be >= 0 s (inf: wait for ever)")
     return main_sim(args.scenario, tuple(args.overrides), seed=args.seed, wait=args.wait,
-                    rate=args.rate, out=args.out, scan_topic=args.scan_topic)
+                    rate=args.rate, out=args.out, scan_topic=args.scan_topic,
+                    master_wait=args.master_wait)
 
 
 def _cmd_latency(args: argparse.Namespace) -> int:

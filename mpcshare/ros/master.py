@@ -16,10 +16,66 @@ import time
 import xmlrpc.client
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 from mpcshare.node.procs import spawn, stop_process
 
-__all__ = ["RosMaster", "free_port", "ros_env", "stop_process"]
+__all__ = ["MASTER_WAIT", "RosMaster", "free_port", "master_uri", "require_master", "ros_env",
+           "stop_process"]
+
+#: How long ``mpcshare ros node|sim`` wait for the master to answer before they say it does
+#: not [s]: roslaunch starts the master first; a master started by hand gets this long.
+MASTER_WAIT = 10.0
+#: The master rospy reads when ``ROS_MASTER_URI`` is not set.
+DEFAULT_MASTER_URI = "http://localhost:11311"
+
+
+def master_uri() -> str:
+    """The master a node joins: ``ROS_MASTER_URI``, else ROS's default."""
+    return os.environ.get("ROS_MASTER_URI") or DEFAULT_MASTER_URI
+
+
+class _Timeout(xmlrpc.client.Transport):
+    """An XML-RPC transport whose connections give up after ``timeout`` seconds."""
+
+    def __init__(self, timeout: float) -> None:
+        super().__init__()
+        self.timeout = timeout
+
+    def make_connection(self, host: Any) -> Any:
+        conn = super().make_connection(host)
+        conn.timeout = self.timeout
+        return conn
+
+
+def master_answers(uri: str, timeout: float = 1.0) -> bool:
+    """Whether a ROS master answers ``getPid`` at ``uri`` within ``timeout`` seconds."""
+    try:
+        proxy = xmlrpc.client.ServerProxy(uri, transport=_Timeout(timeout))
+        code, _, _ = proxy.getPid("/mpcshare_probe")
+        return code == 1
+    except (OSError, xmlrpc.client.Error, ValueError):
+        return False
+
+
+def require_master(wait: float = MASTER_WAIT) -> str:
+    """The master's URI once it answers; an :class:`InputError` if none does within ``wait``.
+
+    Asked every 0.2 s; ``wait`` 0 asks once, ``inf`` asks until one answers (rospy's own
+    behaviour, which otherwise retries for ever and says so only in a log line).
+    """
+    from mpcshare.errors import InputError
+
+    uri = master_uri()
+    t_end = time.monotonic() + wait
+    while not master_answers(uri):
+        if time.monotonic() >= t_end:
+            waited = "at once" if wait == 0 else f"for {wait:g} s"
+            raise InputError("ROS_MASTER_URI", "(master)", f"no ROS master answers at {uri} "
+                             f"(asked {waited}; start roscore, set ROS_MASTER_URI, or wait "
+                             "longer with --master-wait)")
+        time.sleep(0.2)
+    return uri
 
 
 def free_port() -> int:

@@ -24,6 +24,7 @@ from mpcshare.errors import InputError
 from mpcshare.node.adapter import NodeAdapter
 from mpcshare.node.config import NodeConfig, config_from_params
 from mpcshare.node.messages import twist_msg, yaw_of
+from mpcshare.runspec import RunSpec
 
 __all__ = ["RosSharedControl", "import_rospy", "main_node", "yaw_of"]
 
@@ -98,11 +99,38 @@ def import_rospy() -> Any:
     return rospy
 
 
+def check_arguments(scenario: str | None, mode: str | None, overrides: tuple[str, ...],
+                    scheme: str | None = None) -> None:
+    """The command line's own arguments, checked before ROS is asked anything.
+
+    The scenario (a missing file), ``--set`` and ``--scheme`` as ``mpcshare run`` checks
+    them. Without a SCENARIO argument the ``~scenario`` parameter may name another one, so
+    overrides of obstacles (whose ids are the scenario's) wait for the master's parameters.
+    """
+    cfg = config_from_params({}, scenario, mode, overrides, scheme)
+    own = cfg.overrides if scenario is not None else tuple(
+        o for o in cfg.overrides if not o.strip().startswith("obstacles."))
+    RunSpec(cfg.scenario, mode=cfg.mode, overrides=own, scheme=cfg.scheme).load()
+
+
 def main_node(scenario: str | None, mode: str | None, overrides: tuple[str, ...],
-              scheme: str | None = None, name: str = "shared_control") -> int:
-    """Run the node until shutdown; returns the exit code."""
+              scheme: str | None = None, name: str = "shared_control",
+              master_wait: float | None = None) -> int:
+    """Run the node until shutdown; returns the exit code.
+
+    The arguments are checked first, then the master asked (:func:`require_master`, for
+    ``master_wait`` seconds), so that neither a typo nor a missing master leaves rospy
+    retrying for ever.
+    """
+    from mpcshare.ros.master import MASTER_WAIT, require_master
+
+    check_arguments(scenario, mode, overrides, scheme)
     rospy = import_rospy()
-    rospy.init_node(name, anonymous=False)
+    require_master(MASTER_WAIT if master_wait is None else master_wait)
+    try:
+        rospy.init_node(name, anonymous=False)
+    except rospy.ROSInitException as e:  # the master went away since it answered
+        raise InputError("ROS_MASTER_URI", "(master)", f"cannot register: {e}") from None
     cfg = config_from_params(rospy.get_param("~", {}), scenario, mode, overrides, scheme)
     node = RosSharedControl(cfg, rospy)
     rospy.loginfo(node.adapter.describe())

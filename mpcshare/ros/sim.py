@@ -27,10 +27,18 @@ __all__ = ["main_sim"]
 
 def main_sim(scenario: str, overrides: tuple[str, ...], seed: int = 0, wait: float = 1.0,
              rate: float | None = None, out: str | None = None,
-             connect_timeout: float = 60.0, scan_topic: str = "scan") -> int:
-    """Run one scenario's robot on ROS until the run ends; returns the exit code."""
+             connect_timeout: float = 60.0, scan_topic: str = "scan",
+             master_wait: float | None = None) -> int:
+    """Run one scenario's robot on ROS until the run ends; returns the exit code.
+
+    The arguments are checked first, then the master asked for ``master_wait`` seconds
+    (:func:`~mpcshare.ros.master.require_master`).
+    """
+    from mpcshare.ros.master import MASTER_WAIT, require_master
+
     sc = RunSpec(scenario, seed=seed, overrides=overrides).load()
     rospy = import_rospy()
+    require_master(MASTER_WAIT if master_wait is None else master_wait)
     m = ros1_types()
     rospy.init_node("mpcshare_sim", anonymous=False, disable_rostime=True)
     robot = SimulatedRobot(sc, seed=seed)
