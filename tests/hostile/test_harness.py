@@ -140,6 +140,14 @@ VERBS: tuple[Verb, ...] = (
          writes={"--out": "file"}),
     Verb("assess", ("assess", "rec.bag", "--no-figure", "--out", "{out}"), reads=("rec.bag",),
          writes={"--out": "folder"}),
+    # Issue 23's verbs: the predictive scheme from the command line, CARMEN logs as read.
+    Verb("run-predictive", ("run", "scenario.toml", "--scheme", "predictive", "--out", "{out}"),
+         reads=("scenario.toml",), writes={"--out": "folder"},
+         produces=("trace.csv", "summary.json")),
+    Verb("map-carmen", ("map", "rec.log", "--out", "{out}"), reads=("rec.log",),
+         writes={"--out": "file"}),
+    Verb("assess-carmen", ("assess", "rec.log", "--no-figure", "--out", "{out}"),
+         reads=("rec.log",), writes={"--out": "folder"}),
     Verb("bench", ("bench", "--quick", "--only", "world", "--json", "{out}"),
          writes={"--json": "file"}, quick=False),
     Verb("figures", ("figures", "--quick", "--only", "fig6", "--out", "{out}"),
@@ -163,6 +171,9 @@ def workspace(tmp_path_factory) -> Path:
 
     scans, poses = synthetic_recording(12)
     write_bag(ws / "rec.bag", scans, poses)
+    from mpcshare.world.recordings import carmen_text
+
+    (ws / "rec.log").write_text(carmen_text(scans, poses))
     with _cwd(ws):
         r = _call(["sweep", "spec.toml", "--store", "store.sqlite", "--workers", "0"])
         assert r.rc == 0, r.err
