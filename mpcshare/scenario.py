@@ -37,6 +37,7 @@ from mpcshare.deliberative.params import ANMParams, MediatorParams
 from mpcshare.errors import InputError
 from mpcshare.execution.params import ControllerParams, PlatformParams
 from mpcshare.human.params import HumanParams
+from mpcshare.inputs import LIMITS, describe_size, read_input
 from mpcshare.predictive_params import PredictiveParams
 from mpcshare.safety.faults import FaultKind
 from mpcshare.safety.params import SafetyParams
@@ -86,7 +87,7 @@ MAX_FAULTS = 100
 MAX_LIST_ITEMS = 10_000
 
 #: Largest scenario file in bytes (a scenario is a page of TOML; maps are separate files).
-MAX_FILE_BYTES = 4 << 20
+MAX_FILE_BYTES = LIMITS["scenario"]
 
 #: Longest ``--set KEY=VALUE`` item in characters.
 MAX_OVERRIDE_CHARS = 100_000
@@ -294,19 +295,10 @@ def _read_scenario(path: str, raw: bytes) -> tuple[dict[str, Any], Scenario]:
 
 
 def _read_bytes(path: str | Path, max_bytes: int = MAX_FILE_BYTES) -> bytes:
-    p = Path(path)
-    try:
-        with p.open("rb") as f:
-            raw = f.read(max_bytes + 1)
-    except FileNotFoundError:
-        raise InputError(str(path), "(file)", "no such file") from None
-    except IsADirectoryError:
-        raise InputError(str(path), "(file)", "is a directory, not a TOML file") from None
-    except OSError as e:
-        raise InputError(str(path), "(file)", f"cannot read: {e.strerror}") from None
-    if len(raw) > max_bytes:
-        raise InputError(str(path), "(file)", f"larger than {max_bytes >> 20} MiB: not a "
-                         "scenario or spec file")
+    """A scenario file's or sweep spec's bytes (:func:`mpcshare.inputs.read_input`)."""
+    raw = read_input(path, "scenario", str(path))
+    if len(raw) > max_bytes:  # a caller's own bound, below the format's
+        raise InputError(str(path), "(file)", f"larger than {describe_size(max_bytes)}")
     return raw
 
 

@@ -60,6 +60,7 @@ import numpy as np
 from mpcshare.atomic import atomic_write_text
 from mpcshare.errors import InputError
 from mpcshare.human import HumanInput
+from mpcshare.inputs import read_input
 from mpcshare.loop import Loop, RunResult
 from mpcshare.runner import summarize, trace_csv
 from mpcshare.runspec import RunSpec
@@ -338,15 +339,9 @@ def read_session(path: str | Path) -> Session:
     """Read a recording; a missing, truncated or foreign file is an :class:`InputError`."""
     name = str(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(name, "(file)", "no such file") from None
-    except IsADirectoryError:
-        raise InputError(name, "(file)", "is a directory, not a session recording") from None
+        text = read_input(path, "session", name).decode("utf-8")
     except UnicodeDecodeError:
         raise InputError(name, "(file)", "not UTF-8 text: not a session recording") from None
-    except OSError as e:
-        raise InputError(name, "(file)", f"cannot read: {e.strerror}") from None
     lines = [ln for ln in text.splitlines() if ln.strip()]
     if not lines:
         raise InputError(name, "(file)", "empty file: not a session recording")

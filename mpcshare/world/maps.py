@@ -45,6 +45,7 @@ import yaml
 
 from mpcshare.atomic import atomic_write_bytes
 from mpcshare.errors import InputError
+from mpcshare.inputs import LIMITS, read_input
 from mpcshare.world.params import MAX_COORDINATE
 
 MapMode = Literal["trinary", "scale", "raw"]
@@ -54,8 +55,8 @@ _MODES = ("trinary", "scale", "raw")
 #: decompression bomb: a small PNG of 14000 x 14000) is refused before it is decoded.
 MAX_MAP_CELLS = 4096 * 4096
 #: Largest map image and map YAML file in bytes.
-MAX_IMAGE_BYTES = 64 << 20
-MAX_YAML_BYTES = 64 << 10
+MAX_IMAGE_BYTES = LIMITS["map-image"]
+MAX_YAML_BYTES = LIMITS["map-yaml"]
 #: Range of a map's resolution in [m] per cell.
 MIN_RESOLUTION, MAX_RESOLUTION = 1e-3, 100.0
 
@@ -386,17 +387,9 @@ def _check_cells(w: int, h: int, where: str) -> None:
 def _read_image(path: Path, where: str) -> np.ndarray:
     """(rows, cols) uint8 grey values of an image file, first row at the top."""
     try:
-        with path.open("rb") as f:
-            data = f.read(MAX_IMAGE_BYTES + 1)
-    except FileNotFoundError:
-        raise InputError(where, "image", f"no such image file {str(path)!r}") from None
-    except IsADirectoryError:
-        raise InputError(where, "image", f"{str(path)!r} is a directory, not an image") from None
-    except OSError as e:
-        raise InputError(where, "image", f"cannot read {str(path)!r}: {e.strerror}") from None
-    if len(data) > MAX_IMAGE_BYTES:
-        raise InputError(where, "image", f"{str(path)!r} is larger than "
-                         f"{MAX_IMAGE_BYTES >> 20} MiB")
+        data = read_input(path, "map-image")
+    except InputError as e:  # the YAML file's key names it
+        raise InputError(where, "image", f"{str(path)!r}: {e.message}") from None
     if data[:2] in (b"P5", b"P2"):
         return _read_pgm(data, where)
     # Any other format (PNG, BMP, ...): pillow; colours are averaged as map_server does.
@@ -493,20 +486,9 @@ def load_map(yaml_path: str | Path) -> OccupancyGrid:
 def _read_yaml(path: Path, where: str) -> dict[str, Any]:
     """The map YAML's mapping (at most ``MAX_YAML_BYTES``, UTF-8, YAML, a mapping)."""
     try:
-        with path.open("rb") as fh:
-            raw = fh.read(MAX_YAML_BYTES + 1)
-        if len(raw) > MAX_YAML_BYTES:
-            raise InputError(where, "(file)", f"larger than {MAX_YAML_BYTES >> 10} KiB: not a "
-                             "map YAML file")
-        text = raw.decode("utf-8")
-    except FileNotFoundError:
-        raise InputError(where, "(file)", "no such map file") from None
-    except IsADirectoryError:
-        raise InputError(where, "(file)", "is a directory, not a map YAML file") from None
+        text = read_input(path, "map-yaml", where).decode("utf-8")
     except UnicodeDecodeError:
         raise InputError(where, "(file)", "not UTF-8 text") from None
-    except OSError as e:
-        raise InputError(where, "(file)", f"cannot read: {e.strerror}") from None
     try:
         doc = yaml.load(text, Loader=_MapLoader)  # noqa: S506 (a SafeLoader)
     except yaml.YAMLError as e:
