@@ -41,7 +41,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                    help="shared-control scheme (default: the scheme parameter, else the "
                         "scenario's)")
     p.add_argument("--set", dest="overrides", action="append", default=[],
-                   metavar="KEY=VALUE", help="override a scenario value (after parameters)")
+                   metavar="KEY=VALUE",
+                   help="override a scenario value, after parameters (default: none)")
     p.set_defaults(ros2_func=_cmd_node)
 
     p = rs.add_parser("sim", help="a simulated robot: /clock, scan, odom, joy; drives cmd_vel",
@@ -49,20 +50,22 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("scenario", help="built-in name or a TOML file")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--set", dest="overrides", action="append", default=[],
-                   metavar="KEY=VALUE", help="override a scenario value")
+                   metavar="KEY=VALUE", help="override a scenario value (default: none)")
     p.add_argument("--wait", type=float, default=1.0,
                    help="lock-step: wall seconds to wait for each cmd_vel (default 1)")
     p.add_argument("--rate", type=float, default=None,
                    help="run F times faster than real time, not in lock-step (default: "
                         "lock-step)")
-    p.add_argument("--out", default=None, help="write trajectory.csv and summary.json here")
+    p.add_argument("--out", default=None,
+                   help="write trajectory.csv and summary.json here (default: none)")
     p.add_argument("--scan-topic", default="scan", help="topic of the scans (default scan)")
     p.set_defaults(ros2_func=_cmd_sim)
 
     p = rs.add_parser("latency", help="scan -> cmd_vel latency of the node through DDS")
     p.add_argument("--count", type=int, default=300, help="scans measured (default 300)")
     p.add_argument("--scheme", default="paper", help="the node's scheme (default paper)")
-    p.add_argument("--json", default=None, metavar="FILE", help="also write the result here")
+    p.add_argument("--json", default=None, metavar="FILE",
+                   help="also write the result here (default: none)")
     p.set_defaults(ros2_func=_cmd_latency)
     return sp
 
