@@ -99,7 +99,8 @@ def open_input(path: str | os.PathLike[str], fmt: str, where: str | None = None)
     where = os.fspath(path) if where is None else where
     try:
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
-    except OSError as e:
+    except OSError as e:  # a socket cannot be opened at all: say what the path is
+        check_input(path, fmt, where)
         raise _os_error(e, where) from None
     try:
         st = os.fstat(fd)

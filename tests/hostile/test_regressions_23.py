@@ -103,6 +103,81 @@ def test_defect_01_ros_node_without_a_master_is_one_line_naming_it(cli, monkeypa
     assert r.rc == 2 and "--master-wait" in r.error_line()
 
 
+# -- 2. special files and oversized inputs: refused before reading -------------------------------
+
+def _special(tmp_path: Path, kind: str) -> Path:
+    """A path of one kind that no reader may read: a device, a FIFO, a socket."""
+    if kind == "device":
+        return Path("/dev/zero")
+    p = tmp_path / kind
+    if kind == "fifo":
+        os.mkfifo(p)
+    else:
+        import socket
+
+        s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        s.bind(str(p))  # left bound: the path is a socket for the test's life
+        _SOCKETS.append(s)
+    return p
+
+
+_SOCKETS: list = []
+
+
+def _timed(argv: list, timeout: float = 60.0) -> tuple[int, str]:
+    """``mpcshare ARGV`` in a bounded subprocess; a hang is a failure, not a wait for ever."""
+    import resource
+    import subprocess
+
+    def _limits() -> None:  # as conftest.bounded: 3 GB of address space, 60 s of CPU
+        resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))
+        resource.setrlimit(resource.RLIMIT_CPU, (60, 60))
+
+    p = subprocess.run([sys.executable, "-m", "mpcshare", *map(str, argv)],
+                       capture_output=True, text=True, timeout=timeout, preexec_fn=_limits,
+                       env={**os.environ, "MPLBACKEND": "Agg"}, stdin=subprocess.DEVNULL)
+    return p.returncode, p.stderr
+
+
+@pytest.mark.parametrize("kind, what", [("device", "a character device"),
+                                        ("fifo", "a FIFO"), ("socket", "a socket")])
+@pytest.mark.parametrize("verb", ["run", "replay", "run-map", "sweep"])
+def test_defect_02_special_files_are_refused_unread(tmp_path, kind, what, verb):
+    """On main a FIFO blocked for ever (run, replay, a map's YAML, a sweep spec) and replay
+    read /dev/zero without limit; now one line naming what the path is, at once."""
+    bad = _special(tmp_path, kind)
+    out = tmp_path / "o"
+    argv = {"run": ["run", bad, "--out", out],
+            "replay": ["replay", bad, "--out", out],
+            "sweep": ["sweep", bad, "--store", tmp_path / "s.sqlite"]}.get(verb)
+    if verb == "run-map":
+        sc = tmp_path / "sc.toml"
+        sc.write_text('name = "m"\nstart = [0.0, 0.0, 0.0]\ngoal = [1.0, 0.0, 0.0]\n'
+                      f'[[obstacles]]\nid = "m"\ntype = "map"\nyaml = "{bad}"\n')
+        argv = ["run", sc, "--out", out]
+    rc, err = _timed(argv)
+    assert rc == 2, err
+    (line,) = err.splitlines()
+    assert line.startswith("error: ") and f"is {what}" in line and "refused unread" in line, line
+
+
+@pytest.mark.parametrize("verb, name, size", [
+    ("run", "big.toml", 4 << 20), ("replay", "big.jsonl", 256 << 20)])
+def test_defect_02_oversized_inputs_are_refused_by_their_size(tmp_path, verb, name, size):
+    """A sparse file one byte above its format's bound (LIMITS) is refused unread: on main
+    replay read the whole of any session file."""
+    from mpcshare.inputs import LIMITS
+
+    big = tmp_path / name
+    with open(big, "wb") as f:
+        f.truncate(size + 1)
+    assert size in LIMITS.values()
+    rc, err = _timed([verb, big, "--out", tmp_path / "o"])
+    assert rc == 2, err
+    (line,) = err.splitlines()
+    assert line.startswith(f"error: {big}: (file): ") and "larger than" in line, line
+
+
 # -- 4. the paper sequencer's flags under the predictive scheme ---------------------------------
 
 @pytest.mark.parametrize("flag, value", [("--horizon", "40"), ("--sequencer", "osqp")])
