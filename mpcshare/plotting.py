@@ -272,9 +272,7 @@ def _draw_grids(ax: Any, sc: Scenario, lo: np.ndarray, hi: np.ndarray,
     """
     if not any(isinstance(ob, GridMap) for ob in sc.obstacles):
         return False
-    from mpcshare.world.world import World
-
-    grids = World.from_scenario(sc).grids
+    grids = sc.build_world().grids
     drawn = False
     for ob in sc.obstacles:
         g = grids.get(ob.id) if isinstance(ob, GridMap) else None

@@ -40,7 +40,7 @@ ROOT = Path(mpcshare.__file__).resolve().parent
 #: Helpers below every layer: any part may import them (they import only each other).
 BASE = frozenset({
     "mpcshare",  # the package's __init__ (its version)
-    "_angles", "atomic", "errors", "markdown", "modes", "sim_params", "targets",
+    "_angles", "atomic", "errors", "inputs", "markdown", "modes", "sim_params", "targets",
     "toml_writer",  # values as TOML text (the scenario format and the sweep specs write it)
     "footprint",  # the footprint's clearance to points (deliberative and sequencer)
     "predictive_params",  # the predictive scheme's parameters (its mediator and sequencer)

@@ -309,14 +309,13 @@ def test_defect_08_map_resolution_has_the_loaders_limits(cli, tmp_path, res):
 def test_defect_08_a_map_at_the_limit_loads_in_a_scenario(cli, tmp_path):
     """The largest resolution allowed writes a map that a scenario reads back."""
     from mpcshare.scenario import load_scenario
-    from mpcshare.world.world import World
 
     r = cli.call(["map", _bag(tmp_path), "--out", tmp_path / "m.yaml", "--resolution", "100"])
     assert r.rc == 0, r.err
     sc = tmp_path / "sc.toml"
     sc.write_text('name = "m"\nstart = [0.0, 0.0, 0.0]\ngoal = [1.0, 0.0, 0.0]\n'
                   '[[obstacles]]\nid = "m"\ntype = "map"\nyaml = "m.yaml"\n')
-    assert World.from_scenario(load_scenario(sc)).grids["m"].resolution == 100.0
+    assert load_scenario(sc).build_world().grids["m"].resolution == 100.0
 
 
 # -- 9. a long legal output name -----------------------------------------------------------------
