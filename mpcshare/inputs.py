@@ -32,10 +32,11 @@ LIMITS: dict[str, int] = {
     "map-yaml": 64 << 10,  # a map_server map's YAML
     "map-image": 64 << 20,  # its image (PGM, PNG); its pixels are bounded apart
     "session": 256 << 20,  # a driven session (mpcshare drive --record, JSON Lines)
+    "recording": 2 << 30,  # any recording's file, before its format is known
     "bag": 2 << 30,  # a ROS 1 bag, or each storage file of a ROS 2 bag
     "bag-metadata": 16 << 20,  # a ROS 2 bag's metadata.yaml
-    "carmen": 1 << 30,  # a CARMEN log as text (a .gz: decompressed)
-    "carmen-gz": 256 << 20,  # a CARMEN log's .gz file itself
+    "carmen": 256 << 20,  # a CARMEN log as text (a .gz: decompressed); Radish's: 1-10 MB
+    "carmen-gz": 64 << 20,  # a CARMEN log's .gz file itself
 }
 
 _KINDS = ((stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),

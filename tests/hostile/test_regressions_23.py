@@ -139,6 +139,30 @@ def _timed(argv: list, timeout: float = 60.0) -> tuple[int, str]:
     return p.returncode, p.stderr
 
 
+def _guarded(argv: list, seconds: float = 30.0) -> tuple[int, str]:
+    """``mpcshare ARGV`` in this process, a hang cut by an alarm: for FIFOs and sockets,
+    which cannot exhaust memory (a device can: those go through :func:`_timed`)."""
+    import signal
+
+    def alarm(signum, frame):
+        raise TimeoutError(f"{argv[0]} still blocked after {seconds} s")
+
+    old = signal.signal(signal.SIGALRM, alarm)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    err = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            rc = main([str(a) for a in argv])
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+    return rc, err.getvalue()
+
+
+def _call_for(kind: str, argv: list) -> tuple[int, str]:
+    return _timed(argv) if kind == "device" else _guarded(argv)
+
+
 @pytest.mark.parametrize("kind, what", [("device", "a character device"),
                                         ("fifo", "a FIFO"), ("socket", "a socket")])
 @pytest.mark.parametrize("verb", ["run", "replay", "run-map", "sweep"])
@@ -155,10 +179,75 @@ def test_defect_02_special_files_are_refused_unread(tmp_path, kind, what, verb):
         sc.write_text('name = "m"\nstart = [0.0, 0.0, 0.0]\ngoal = [1.0, 0.0, 0.0]\n'
                       f'[[obstacles]]\nid = "m"\ntype = "map"\nyaml = "{bad}"\n')
         argv = ["run", sc, "--out", out]
-    rc, err = _timed(argv)
+    rc, err = _call_for(kind, argv)
     assert rc == 2, err
     (line,) = err.splitlines()
     assert line.startswith("error: ") and f"is {what}" in line and "refused unread" in line, line
+
+
+@pytest.mark.parametrize("kind, what", [("device", "a character device"),
+                                        ("fifo", "a FIFO"), ("socket", "a socket")])
+@pytest.mark.parametrize("verb", ["assess", "map"])
+def test_defect_02_recordings_that_are_special_files_are_refused_unread(tmp_path, kind,
+                                                                        what, verb):
+    """On main ``assess``/``map`` read /dev/zero without limit (8-12 GB in 15 s) and a FIFO
+    blocked for ever."""
+    bad = _special(tmp_path, kind)
+    out = tmp_path / ("o" if verb == "assess" else "m.yaml")
+    rc, err = _call_for(kind, [verb, bad, "--out", out])
+    assert rc == 2, err
+    (line,) = err.splitlines()
+    assert line.startswith(f"error: {bad}: (file): is {what}"), line
+
+
+def test_defect_02_a_ros2_bag_with_a_special_storage_file_is_refused(tmp_path):
+    """A ROS 2 bag folder whose storage file is a FIFO: refused before rosbags opens it."""
+    from mpcshare.bench.recordings import synthetic_recording
+    from mpcshare.world.recordings import write_bag
+
+    scans, poses = synthetic_recording(4)
+    bag = write_bag(tmp_path / "r2", scans, poses, version=2)
+    (db,) = [f for f in bag.iterdir() if f.suffix in (".db3", ".mcap")]
+    db.unlink()
+    os.mkfifo(db)
+    rc, err = _guarded(["assess", bag, "--out", tmp_path / "o"])
+    assert rc == 2, err
+    (line,) = err.splitlines()
+    assert line.startswith(f"error: {db}: (file): is a FIFO"), line
+
+
+@pytest.mark.parametrize("name, size, gz", [("big.bag", 2 << 30, False),
+                                             ("big.log", 256 << 20, False),
+                                             ("big.log.gz", 64 << 20, True)])
+def test_defect_02_oversized_recordings_are_refused_by_their_size(tmp_path, name, size, gz):
+    """Sparse files one byte above their format's bound: refused by the size, unread."""
+    big = tmp_path / name
+    with open(big, "wb") as f:
+        f.write(b"\x1f\x8b" if gz else b"#ROSBAG V2.0\n" if name.endswith(".bag") else b"F")
+        f.truncate(size + 1)
+    rc, err = _timed(["assess", big, "--out", tmp_path / "o"])
+    assert rc == 2, err
+    (line,) = err.splitlines()
+    assert line.startswith(f"error: {big}: (file): ") and "larger than" in line, line
+
+
+def test_defect_02_a_gzip_bomb_is_refused_by_what_it_decompresses_to(tmp_path, monkeypatch):
+    """A small .gz that inflates beyond a CARMEN log's bound is refused by what it inflates
+    to. The bound is lowered to 1 MiB here (the mechanism is the same at 256 MiB): on main
+    any .gz was inflated whole into memory."""
+    import gzip
+
+    import mpcshare.inputs as inputs
+
+    monkeypatch.setitem(inputs.LIMITS, "carmen", 1 << 20)
+    bomb = tmp_path / "bomb.log.gz"
+    with gzip.open(bomb, "wb", compresslevel=9) as g:
+        g.write((b"# " + b"0" * 4094 + b"\n") * 600)  # 2.4 MiB of text
+    assert bomb.stat().st_size < 64 << 10
+    rc, err = _guarded(["map", bomb, "--out", tmp_path / "m.yaml"])
+    assert rc == 2, err
+    (line,) = err.splitlines()
+    assert line.startswith(f"error: {bomb}: (gzip): decompresses to more than"), line
 
 
 @pytest.mark.parametrize("verb, name, size", [
@@ -176,6 +265,18 @@ def test_defect_02_oversized_inputs_are_refused_by_their_size(tmp_path, verb, na
     assert rc == 2, err
     (line,) = err.splitlines()
     assert line.startswith(f"error: {big}: (file): ") and "larger than" in line, line
+
+
+# -- 3. generate --count: bounded, checked before any work ---------------------------------------
+
+@pytest.mark.parametrize("count", ["100000000", "100000000000", "10001", "0"])
+def test_defect_03_generate_count_is_bounded_before_any_work(tmp_path, count):
+    """On main 10^8 grew past 1.4 GB with no output, 10^11 ended in an OverflowError."""
+    rc, err = _timed(["generate", "field", "--count", count, "--out", tmp_path / "g"])
+    assert rc == 2, err
+    (line,) = err.splitlines()
+    assert line.startswith("error: argument: --count: must be in [1, 10000]"), line
+    assert not (tmp_path / "g").exists()
 
 
 # -- 4. the paper sequencer's flags under the predictive scheme ---------------------------------
@@ -224,6 +325,36 @@ def test_defect_04_assess_refuses_them_and_reports_the_solver_too(cli, tmp_path)
     assert r.rc == 0, r.err
     seq = json.loads((tmp_path / "o" / "summary.json").read_text())["sequencer"]
     assert seq["backend"].startswith("predictive:") and seq["horizon"] == 25, seq
+
+
+# -- 5. --odom /tf on a bag without /tf ------------------------------------------------------------
+
+@pytest.mark.parametrize("verb", ["assess", "map"])
+def test_defect_05_odom_tf_on_a_bag_without_tf_names_the_missing_topic(cli, tmp_path, verb):
+    """On main: exit 0, every pose (0, 0, 0), pose_source none, "(motion between poses)"."""
+    bag = _bag(tmp_path)  # poses on /odom, no /tf
+    out = tmp_path / ("o" if verb == "assess" else "m.yaml")
+    r = cli.call([verb, bag, "--odom", "/tf", "--out", out])
+    assert r.rc == 2, r.out
+    line = r.error_line()
+    assert line.startswith(f"error: {bag}: --odom: no topic '/tf' in the bag (topics: "), line
+    assert "/odom (nav_msgs/msg/Odometry)" in line
+    assert not out.exists()
+
+
+def test_defect_05_odom_tf_still_reads_a_bag_with_tf(cli, tmp_path):
+    """The same flag on a bag whose poses are on /tf: read from there (the fix refuses only
+    the missing topic)."""
+    from mpcshare.bench.recordings import synthetic_recording
+    from mpcshare.world.recordings import read_recording, write_bag
+
+    scans, poses = synthetic_recording(6)
+    bag = write_bag(tmp_path / "tf.bag", scans, poses, odom_topic=None, mount=(0.2, 0.0, 0.0))
+    rec = read_recording(bag, odom="/tf")
+    assert rec.pose_source == "tf"
+    np.testing.assert_allclose(rec.poses[:, :2], poses[:, :2], atol=1e-6)
+    dth = np.angle(np.exp(1j * (rec.poses[:, 2] - poses[:, 2])))  # headings come wrapped
+    np.testing.assert_allclose(dth, 0.0, atol=1e-6)
 
 
 # -- 6. map --out: checked before the mapping, its folder made ----------------------------------
@@ -392,6 +523,40 @@ def test_defect_12_scenarios_refuses_two_lists_at_once(cli):
     r = cli.call(["scenarios", "--keys", "--schemes"])
     assert r.rc == 2 and r.out == ""
     assert "not allowed with" in r.error_line()
+
+
+# -- 13. a CARMEN laser line with far more values than it declares -------------------------------
+
+def _carmen(tmp_path: Path, extra: str) -> Path:
+    from mpcshare.bench.recordings import synthetic_recording
+    from mpcshare.world.recordings import carmen_text
+
+    scans, poses = synthetic_recording(3)
+    log = tmp_path / "rec.log"
+    log.write_text(carmen_text(scans, poses) + extra)
+    return log
+
+
+@pytest.mark.parametrize("values, want", [
+    (3_000_000, "longer than"),  # a tenth of the issue's line (2.6 GB on main, one "scan")
+    (1000, "declares 180 ranges but has"),  # short enough to split, still not a FLASER
+])
+def test_defect_13_a_laser_line_with_too_many_values_is_refused(tmp_path, values, want):
+    """On main ``FLASER 180`` followed by 30 million values was accepted as one scan."""
+    line = "FLASER 180 " + " ".join(["1.0"] * values) + " 0 0 0 0 0 0 1.0 host 1.0\n"
+    log = _carmen(tmp_path, line)
+    rc, err = _guarded(["map", log, "--out", tmp_path / "m.yaml"])
+    assert rc == 2, err
+    (line,) = err.splitlines()
+    assert line.startswith(f"error: {log}: line ") and want in line, line
+
+
+def test_defect_13_declared_beam_counts_are_bounded(tmp_path):
+    """A count no scanner has (10^9 beams) is refused by itself, before any range is read."""
+    log = _carmen(tmp_path, "FLASER 1000000000 1 2 3\n")
+    rc, err = _guarded(["assess", log, "--out", tmp_path / "o"])
+    assert rc == 2, err
+    assert "declares 1000000000 ranges (a laser line has 1 to 65536)" in err
 
 
 # -- 14. words ------------------------------------------------------------------------------------

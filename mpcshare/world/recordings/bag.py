@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from mpcshare.errors import InputError
+from mpcshare.inputs import check_input
 from mpcshare.world.recordings.recording import (
     DEFAULT_PERIOD,
     JOY_AXES,
@@ -71,11 +72,31 @@ def stamp_of(header: Any) -> float:
     return float(header.stamp.sec) + 1e-9 * float(header.stamp.nanosec)
 
 
+def check_bag_files(where: str, p: Path) -> None:
+    """A ROS 1 bag, or a ROS 2 bag's metadata.yaml and storage files, checked unread.
+
+    :mod:`mpcshare.inputs`: regular files within their bounds (rosbags opens them itself).
+    """
+    if not p.is_dir():
+        check_input(p, "bag", where)
+        return
+    check_input(p / "metadata.yaml", "bag-metadata", str(p / "metadata.yaml"))
+    for f in sorted(p.iterdir()):
+        if f.suffix in (".db3", ".mcap"):
+            check_input(f, "bag", str(f))
+
+
 def bag_path(path: Path) -> Path:
     """The bag to open: a ROS 2 bag's folder for its metadata.yaml or storage file."""
     if path.is_file() and (path.name == "metadata.yaml" or path.suffix in (".db3", ".mcap")):
         return path.parent
     return path
+
+
+def topic_listing(conns: list[Any]) -> str:
+    """The bag's topics and their types, for an error line: ``/odom (nav_msgs/...), ...``."""
+    types = {c.topic: c.msgtype for c in conns}
+    return ", ".join(f"{t} ({types[t]})" for t in sorted(types)) or "none"
 
 
 def pick(where: str, conns: list[Any], name: str | None, types: Sequence[str], role: str,
@@ -84,7 +105,7 @@ def pick(where: str, conns: list[Any], name: str | None, types: Sequence[str], r
     by_topic: dict[str, list[Any]] = {}
     for c in conns:
         by_topic.setdefault(c.topic, []).append(c)
-    listing = ", ".join(f"{t} ({cs[0].msgtype})" for t, cs in sorted(by_topic.items())) or "none"
+    listing = topic_listing(conns)
     if name is not None:
         if name not in by_topic:
             raise InputError(where, flag, f"no topic {name!r} in the bag (topics: {listing})")
@@ -111,6 +132,9 @@ def pick_topics(where: str, conns: list[Any], scan: str | None, odom: str | None
     scan_c = pick(where, conns, scan, SCAN_TYPES, "laser scan", "--scan", True)
     tf_topics = [c for c in conns if c.msgtype in TF_TYPES]
     if odom is not None and odom in ("/tf", "tf"):
+        if not any(not c.topic.endswith("tf_static") for c in tf_topics):
+            raise InputError(where, "--odom", f"no topic '/tf' in the bag (topics: "
+                             f"{topic_listing(conns)})")
         odom_c: list[Any] = []
     else:
         odom_c = pick(where, conns, odom, ODOM_TYPES, "odometry", "--odom", False)
@@ -341,6 +365,7 @@ def read_bag(
     """Read a ROS 1 or ROS 2 bag (see :func:`~mpcshare.world.recordings.read_recording`)."""
     where = str(path)
     p = bag_path(Path(path))
+    check_bag_files(where, p)
     fmt = "ros2" if p.is_dir() else "ros1"
     topics, got = _read_bag_messages(where, p, scan, odom, cmd)
     if not got.scans:

@@ -9,6 +9,7 @@ Reading goes in steps, one function each: the lines parsed by message
 from __future__ import annotations
 
 import gzip
+import io
 import math
 import zlib
 from collections.abc import Iterable, Sequence
@@ -19,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from mpcshare.errors import InputError
+from mpcshare.inputs import LIMITS, describe_size, open_input, read_input
 from mpcshare.world.recordings.recording import (
     DEFAULT_PERIOD,
     Recording,
@@ -33,6 +35,14 @@ from mpcshare.world.scan import LaserScan
 LASER_OLD = ("FLASER", "RLASER")
 LASER_NEW = ("ROBOTLASER1", "ROBOTLASER2", "RAWLASER1", "RAWLASER2", "RAWLASER3",
              "RAWLASER4")
+#: Most beams of one laser line (a scanner of 0.01 deg steps over a full turn has 36 000).
+MAX_BEAMS = 65536
+#: Longest line in characters: MAX_BEAMS ranges and as many remissions at 12 characters
+#: each, and the rest. A longer line is refused before it is split into values.
+MAX_LINE_CHARS = 2 * MAX_BEAMS * 12 + 4096
+#: Values after an old-format laser's ranges: ``x y theta odom_x odom_y odom_theta``, then
+#: ``ipc_timestamp ipc_hostname logger_timestamp`` (the last three absent in old logs).
+OLD_TAIL = (6, 9)
 #: The laser message read when none is named: the most lines, ties in this order.
 PREFERENCE = ("FLASER", "ROBOTLASER1", "RAWLASER1", "RLASER", "ROBOTLASER2", "RAWLASER2",
               "RAWLASER3", "RAWLASER4")
@@ -66,12 +76,26 @@ def carmen_beam_geometry(n: int) -> tuple[float, float]:
     return -0.5 * math.pi, inc
 
 
+def _gunzip(where: str, raw: bytes) -> bytes:
+    """A .gz log's text, never more than a log may be (a gzip bomb is refused)."""
+    limit = LIMITS["carmen"]
+    with gzip.GzipFile(fileobj=io.BytesIO(raw)) as g:
+        data = g.read(limit + 1)
+    if len(data) > limit:
+        raise InputError(where, "(gzip)", f"decompresses to more than a CARMEN log may be "
+                         f"({describe_size(limit)})")
+    return data
+
+
 def open_text(where: str, path: Path) -> Iterable[str]:
-    """The log's lines (gunzipped when it is gzip)."""
+    """The log's lines (gunzipped when it is gzip), the file checked first (mpcshare.inputs)."""
     try:
-        with open(path, "rb") as f:
+        with open_input(path, "carmen", where) as f:
             gz = f.read(2) == b"\x1f\x8b"
-        data = gzip.decompress(path.read_bytes()) if gz else path.read_bytes()
+        if gz:
+            data = _gunzip(where, read_input(path, "carmen-gz", where))
+        else:
+            data = read_input(path, "carmen", where)
     except (EOFError, gzip.BadGzipFile, zlib.error) as e:
         raise InputError(where, "(gzip)", f"truncated or corrupt gzip: {error_text(e)}") \
             from None
@@ -117,13 +141,17 @@ def old_laser(where: str, lineno: int, toks: list[str]) -> dict[str, Any]:
     if len(toks) < 2 or not toks[1].isdigit():
         raise InputError(where, f"line {lineno}", f"{kind}: the beam count is missing")
     n = int(toks[1])
-    if n < 1:
-        raise InputError(where, f"line {lineno}", f"{kind} declares {n} ranges")
+    if not 1 <= n <= MAX_BEAMS:
+        raise InputError(where, f"line {lineno}", f"{kind} declares {n} ranges (a laser line "
+                         f"has 1 to {MAX_BEAMS})")
     have = len(toks) - 2
-    if have < n + 6:
+    if have < n + OLD_TAIL[0]:
         got = min(have, n)
         raise InputError(where, f"line {lineno}", f"{kind} declares {n} ranges but has "
                          f"{got}{' and no pose' if have <= n else ' and an incomplete pose'}")
+    if have > n + OLD_TAIL[1]:  # more values than ranges, pose and stamps: not this line
+        raise InputError(where, f"line {lineno}", f"{kind} declares {n} ranges but has "
+                         f"{have - OLD_TAIL[1]} values before its pose and stamps")
     ranges = np.array(_floats(where, lineno, toks[2:2 + n], f"{kind} range"), dtype=float)
     pose = _floats(where, lineno, toks[2 + n:2 + n + 3], f"{kind} pose")
     check_finite_pose(where, f"line {lineno}", pose)
@@ -144,6 +172,8 @@ def new_laser(where: str, lineno: int, toks: list[str]) -> dict[str, Any]:
     if not toks[8].isdigit():
         raise InputError(where, at, f"{kind}: the beam count {toks[8]!r} is not a count")
     n = int(toks[8])
+    if n > MAX_BEAMS:
+        raise InputError(where, at, f"{kind} declares {n} ranges (at most {MAX_BEAMS})")
     body = toks[9:]
     if len(body) < n + 1:
         raise InputError(where, at, f"{kind} declares {n} ranges but has "
@@ -153,6 +183,8 @@ def new_laser(where: str, lineno: int, toks: list[str]) -> dict[str, Any]:
     if not rest[0].isdigit():
         raise InputError(where, at, f"{kind}: the remission count {rest[0]!r} is not a count")
     nrem = int(rest[0])
+    if nrem > MAX_BEAMS:
+        raise InputError(where, at, f"{kind} declares {nrem} remissions (at most {MAX_BEAMS})")
     rest = rest[1 + nrem:]
     pose = robot = None
     if kind.startswith("ROBOTLASER"):
@@ -174,6 +206,9 @@ def parse_lines(where: str, lines: Iterable[str]) -> Lines:
     """Every line the reader knows, by message; other messages are skipped."""
     got = Lines()
     for lineno, line in enumerate(lines, 1):
+        if len(line) > MAX_LINE_CHARS:  # before split(): 30 M values would be 30 M strings
+            raise InputError(where, f"line {lineno}", f"longer than {MAX_LINE_CHARS} "
+                             f"characters: no CARMEN line is ({MAX_BEAMS} beams at most)")
         toks = line.split()
         if not toks or toks[0].startswith("#"):
             continue

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from mpcshare.errors import InputError
+from mpcshare.inputs import open_input
 from mpcshare.world.recordings.bag import read_bag
 from mpcshare.world.recordings.carmen import read_carmen
 from mpcshare.world.recordings.recording import DEFAULT_PERIOD, Recording
@@ -24,13 +25,13 @@ def detect_format(path: str | Path) -> str:
         if (p / "metadata.yaml").is_file():
             return "ros2"
         raise InputError(where, "(file)", "a folder without metadata.yaml: not a ROS 2 bag")
-    try:
-        with open(p, "rb") as f:
+    if not p.exists():
+        raise InputError(where, "(file)", "no such recording")
+    with open_input(p, "recording", where) as f:  # a device, FIFO or socket: refused unread
+        try:
             head = f.read(64)
-    except FileNotFoundError:
-        raise InputError(where, "(file)", "no such recording") from None
-    except OSError as e:
-        raise InputError(where, "(file)", f"cannot read: {e.strerror}") from None
+        except OSError as e:
+            raise InputError(where, "(file)", f"cannot read: {e.strerror}") from None
     if not head:
         raise InputError(where, "(file)", "empty file")
     if head.startswith(b"#ROSBAG V2.0"):
