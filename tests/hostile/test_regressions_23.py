@@ -267,6 +267,19 @@ def test_defect_02_oversized_inputs_are_refused_by_their_size(tmp_path, verb, na
     assert line.startswith(f"error: {big}: (file): ") and "larger than" in line, line
 
 
+def test_defect_02_the_readme_states_every_bound():
+    """Each format's bound (mpcshare.inputs.LIMITS) is in the README's table, as it says it."""
+    from mpcshare.inputs import LIMITS, describe_size
+    from mpcshare.world.recordings.carmen import MAX_BEAMS
+
+    text = README.read_text(encoding="utf-8")
+    table = text[text.index("| input | at most |"):]
+    table = table[:table.index("\n\n")]
+    for fmt, n in LIMITS.items():
+        assert describe_size(n) in table, (fmt, describe_size(n))
+    assert f"{MAX_BEAMS:,}".replace(",", " ") in table
+
+
 # -- 3. generate --count: bounded, checked before any work ---------------------------------------
 
 @pytest.mark.parametrize("count", ["100000000", "100000000000", "10001", "0"])
