@@ -489,8 +489,9 @@ def test_defect_09_every_writer_bounds_its_temporary_name(tmp_path):
 
 # -- 10. output modes follow the umask -----------------------------------------------------------
 
-def test_defect_10_assess_png_and_run_gif_follow_the_umask(cli, tmp_path):
-    """On main assess.png was 0600 (mkstemp's mode) while the other outputs were 0644."""
+def test_defect_10_assess_png_follows_the_umask(cli, tmp_path):
+    """On main assess.png was 0600 (mkstemp's mode) while the other outputs were 0644 (run.gif
+    is written through the same atomic.temp_beside)."""
     old = os.umask(0o022)
     try:
         r = cli.call(["assess", _bag(tmp_path, 6), "--out", tmp_path / "a"])
