@@ -16,7 +16,11 @@ from typing import Any
 import numpy as np
 
 from mpcshare import plotting
-from mpcshare.generate.two_perception import TwoPerceptionParams, generate_two_perception
+from mpcshare.generate.two_perception import (
+    TwoPerceptionParams,
+    generate_two_perception,
+    scene_tags,
+)
 from mpcshare.runner import describe, simulate
 from mpcshare.runspec import RunSpec
 from mpcshare.schemes import DEFAULT, scheme_names
@@ -54,7 +58,10 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
                      "direction reversals": summ["direction_reversals"],
                      "stalled [s]": round(summ["time_stalled_s"], 1)})
     _, alone_s = simulate(RunSpec(sc, mode="human", overrides=short))
-    fig = plotting.plot_two_perception(runs, title=f"{sc.name}: {sc.description}"[:160])
+    tags = scene_tags(sc)
+    fig = plotting.plot_two_perception(
+        runs, title=f"{sc.name} ({tags['layout']}): the box (red) only the laser sees, the "
+                    f"{tags['hazard']} (hatched) only the person sees; collaborative, seed 0")
     plotting.save_figure(fig, out / "fig11_two_perception.png")
     from mpcshare.markdown import dict_table
 
