@@ -139,7 +139,8 @@ def _priority(job: dict[str, Any]) -> tuple[int, int]:
     """Run order: the default scheme and the person alone first, then the others by pair."""
     from mpcshare.schemes import DEFAULT
 
-    first = job["group"].startswith((f"{DEFAULT} scheme", "human alone"))
+    first = job["group"].startswith((f"{DEFAULT} scheme", "collaborative scheme",
+                                     "human alone"))
     return (0 if first else 1, job["pair"])
 
 

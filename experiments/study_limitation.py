@@ -10,7 +10,7 @@ the same draw (:func:`mpcshare.sweep.two_perception.paired_falls`): a fall where
 alone does not fall is one the assistance caused. Trials in ``runs/limitation.sqlite``
 (resumable)::
 
-    nice -n 10 python experiments/study_limitation.py figures [--workers N]
+    nice -n 10 python experiments/study_limitation.py figures [--workers=N] [--report]
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from mpcshare.scenario import load_scenario, read_toml, scenario_to_toml
 from mpcshare.schemes import DEFAULT, scheme_names
 from mpcshare.sweep import spec_from_dict
 from mpcshare.sweep.scenes import run_sweeps
-from mpcshare.sweep.study import by_trial, store_timing, timing_text
+from mpcshare.sweep.study import store_timing, timing_text
 from mpcshare.sweep.two_perception import paired_falls
 
 NAME = "limitation"
@@ -62,24 +62,37 @@ def specs(scene_dir: Path, quick: bool) -> dict[str, Any]:
     return out
 
 
+def run_order(sweeps: dict[str, Any]) -> list[Any]:
+    """The specs in the order they run: the targets' trials first, then the rest.
+
+    The default scheme (and the new one) and the person alone in their own world go first.
+    """
+    first = [s for s in (DEFAULT, "collaborative", "human alone, own world") if s in sweeps]
+    return [sweeps[s] for s in dict.fromkeys([*first, *sweeps])]
+
+
 def main(out_dir: str | Path = "figures", quick: bool = False,
-         workers: int = WORKERS) -> dict[str, Any]:
-    """Run the study; write ``studies/limitation.md``. Quick: 2 draws, a temporary store."""
+         workers: int = WORKERS, run: bool = True) -> dict[str, Any]:
+    """Run the study; write ``studies/limitation.md``. Quick: 2 draws, a temporary store.
+
+    ``run=False`` (``--report``): report the trials the store holds (a partial count).
+    """
     t0 = time.perf_counter()
     out = Path(out_dir) / "studies"
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(tmp) if quick else RUNS
         sweeps = specs(base / "scenes" / NAME, quick)
-        rows, rep = run_sweeps(list(sweeps.values()), base / f"{NAME}.sqlite",
-                               1 if quick else workers)
+        rows, rep = run_sweeps(run_order(sweeps), base / f"{NAME}.sqlite",
+                               1 if quick else workers, run=run)
         timing = store_timing(rows)
-    series = {name: [{**row, "seed": t.seed} for t, row in by_trial(sw, rows)]
+    got = {r["trial_key"]: r for r in rows}
+    series = {name: [{**got[t.key], "seed": t.seed} for t in sw.trials() if t.key in got]
               for name, sw in sweeps.items()}
     alone = {t["seed"]: t for t in series["human alone, own world"]}
     cells = {name: paired_falls(ts, alone) for name, ts in series.items()}
     md = out / f"{NAME}.md"
-    atomic_write_text(md, fragment(cells, len(alone), rep, timing,
+    atomic_write_text(md, fragment(cells, max(c["n"] for c in cells.values()), rep, timing,
                                    time.perf_counter() - t0, quick))
     return {"cells": cells, "markdown": md, "report": rep}
 
@@ -94,7 +107,7 @@ def fragment(cells: dict, n: int, rep: Any, timing: tuple[float, int], elapsed: 
     rows = []
     for name, c in cells.items():
         rows.append([name, c["n"], _rate(c["goal"]), _rate(c["collision"]), _rate(c["fall"]),
-                     len(c["falls_alone_passes"]),
+                     f"{len(c['falls_alone_passes'])} of {len(c['falls_paired'])} paired",
                      ", ".join(f"{v} {h}" for h, v in c["hits"].items()) or "-",
                      ", ".join(c["other"]) or "-"])
     lines = [
@@ -107,7 +120,9 @@ def fragment(cells: dict, n: int, rep: Any, timing: tuple[float, int], elapsed: 
         "in their own world (without C, which only the laser sees). *Falls, person alone "
         "passes*: draws where the scheme fell into H and the person alone in their own world "
         "did not. Intervals are 95 % Wilson.", "",
-        timing_text(rep.total, rep.run, rep.skipped, rep.failed, *timing, elapsed)
+        (f"**Partial**: {rep.run + rep.skipped} of {rep.total} trials had run when this was "
+         "written; every count is of those. " if rep.run + rep.skipped < rep.total else "")
+        + timing_text(rep.total, rep.run, rep.skipped, rep.failed, *timing, elapsed)
         + " (`nice -n 10 python experiments/study_limitation.py figures`; store "
         "`runs/limitation.sqlite`).", "",
         md_table(["series", "draws", "goal (E)", "collision", "fall (H)",
@@ -140,4 +155,5 @@ if __name__ == "__main__":
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
     workers = next((int(a.split("=")[1]) for a in sys.argv if a.startswith("--workers=")),
                    WORKERS)
-    main(args[0] if args else "figures", quick="--quick" in sys.argv, workers=workers)
+    main(args[0] if args else "figures", quick="--quick" in sys.argv, workers=workers,
+         run="--report" not in sys.argv)

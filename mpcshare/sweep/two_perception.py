@@ -155,8 +155,8 @@ def paired_falls(trials: Sequence[dict[str, Any]], alone: dict[Any, dict[str, An
     -------
     dict
         ``goal``, ``collision``, ``fall`` (Rates as dicts over all the trials); ``falls``
-        the draws where the scheme fell; ``falls_alone_passes`` those of them where the
-        person alone did not fall (the assistance took them in); ``hits`` {id: count} of
+        the draws where the scheme fell, ``falls_paired`` those of them the person alone ran;
+        ``falls_alone_passes`` those of them where the person alone did not fall (the assistance took them in); ``hits`` {id: count} of
         collisions.
     """
     trials = list(trials)
@@ -171,6 +171,7 @@ def paired_falls(trials: Sequence[dict[str, Any]], alone: dict[Any, dict[str, An
         "collision": dataclasses.asdict(outcome_rate(trials, outcome="collided")),
         "fall": dataclasses.asdict(outcome_rate(trials, outcome="fell")),
         "falls": falls,
+        "falls_paired": [d for d in falls if d in alone],
         "falls_alone_passes": [d for d in falls
                                if d in alone and alone[d]["termination"] != "fall"],
         "hits": dict(sorted(hits.items())),

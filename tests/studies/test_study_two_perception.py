@@ -65,6 +65,7 @@ def test_falls_are_paired_with_the_person_alone():
              2: {"termination": "goal"}, 3: {"termination": "goal"}}
     c = paired_falls(trials, alone)
     assert c["falls"] == [0, 1] and c["falls_alone_passes"] == [0]
+    assert paired_falls(trials, {1: alone[1]})["falls_paired"] == [1]
     assert c["hits"] == {"C": 1}
     assert (c["goal"]["k"], c["fall"]["k"], c["collision"]["k"], c["n"]) == (1, 2, 1, 4)
     assert c["goal"]["rate"] == pytest.approx(0.25)
