@@ -156,8 +156,8 @@ def paired_falls(trials: Sequence[dict[str, Any]], alone: dict[Any, dict[str, An
     dict
         ``goal``, ``collision``, ``fall`` (Rates as dicts over all the trials); ``falls``
         the draws where the scheme fell, ``falls_paired`` those of them the person alone ran;
-        ``falls_alone_passes`` those of them where the person alone did not fall (the assistance took them in); ``hits`` {id: count} of
-        collisions.
+        ``falls_alone_passes`` those of them where the person alone did not fall (the
+        assistance took them in); ``hits`` {id: count} of collisions.
     """
     trials = list(trials)
     falls = sorted(t[key] for t in trials if t["termination"] == "fall")
