@@ -38,6 +38,7 @@ from mpcshare.errors import InputError
 from mpcshare.execution.params import ControllerParams, PlatformParams
 from mpcshare.human.params import HumanParams
 from mpcshare.inputs import LIMITS, describe_size, read_input
+from mpcshare.laser_preset import apply_laser_preset
 from mpcshare.predictive_params import PredictiveParams
 from mpcshare.safety.faults import FaultKind
 from mpcshare.safety.params import SafetyParams
@@ -451,6 +452,7 @@ def _validate(doc: dict[str, Any], source: str) -> Scenario:
     list_problem = _long_list(doc, "")
     if list_problem is not None:
         raise InputError(source, *list_problem)
+    doc = apply_laser_preset(doc, source)
     try:
         return validate_scenario(doc)
     except ValidationError as e:

@@ -1,7 +1,7 @@
 """The ``mpcshare`` command line.
 
 Subcommands: ``scenarios``, ``run``, ``figures``, ``sweep``, ``bench``, ``drive``, ``replay``,
-``ros``, ``ros2``, ``generate``, ``map``, ``assess``.
+``ros``, ``ros2``, ``generate``, ``map``, ``assess``, ``laser``.
 Bad input of any kind is one line ``error: FILE: KEY: message`` on stderr and exit code 2;
 a run that ends in a collision is an outcome, not an error (exit 0).
 
@@ -34,6 +34,7 @@ COMMANDS: tuple[str, ...] = (
     "generate",
     "map",
     "assess",
+    "laser",
 )
 
 

@@ -125,3 +125,20 @@ def compare_backends(spec: RunSpec) -> dict[str, Any]:
                                  bins=EDGES_US)[0].tolist(),
         }
     return {**summaries["riccati"], "cmp": cmp}
+
+
+def laser_trial(spec: RunSpec) -> dict[str, Any]:
+    """One trial: ``summary.json`` plus whether what it hit is something the laser sees.
+
+    ``hit_seen_by_laser``: True when the run ended in a collision with an obstacle that
+    crosses the scan plane (taller than ``laser.height``), False for one below it (what
+    only the person perceives), None without a collision. A fault, where the spec injects
+    one, adds :func:`mpcshare.analysis.stop_after_fault`'s fields as :func:`fault_trial`.
+    """
+    res, summary = simulate(spec)
+    seen = None
+    if summary.get("termination") == "collision" and summary.get("hit"):
+        sc = res.scenario
+        ob = next(o for o in sc.obstacles if o.id == summary["hit"])
+        seen = bool(getattr(ob, "height", 0.0) > sc.laser.height)
+    return {**summary, "hit_seen_by_laser": seen}

@@ -107,22 +107,28 @@ def burst_mask(n: int, fraction: float, burst: float, rng: np.random.Generator) 
 
     A two-state Markov chain along the beams: P(drop | previous dropped) = f + rho (1 - f),
     P(drop | previous kept) = f (1 - rho), whose mean run of drops is 1 / ((1 - f)(1 - rho));
-    ``rho = 1 - 1 / ((1 - f) burst)``, clipped at 0 (independent beams).
+    ``rho = 1 - 1 / ((1 - f) burst)``, clipped at 0 (independent beams). Drawn as its
+    alternating runs (geometric lengths), not beam by beam.
     """
     if fraction <= 0.0 or n == 0:
         return np.zeros(n, dtype=bool)
     rho = max(0.0, 1.0 - 1.0 / ((1.0 - fraction) * burst))
     if rho == 0.0:
         return rng.random(n) < fraction
-    u = rng.random(n)
-    out = np.empty(n, dtype=bool)
-    prev = u[0] < fraction
-    out[0] = prev
+    # The chain as alternating runs: drops of geometric length (exit 1 - stay), kept beams
+    # of geometric length (enter), the first state from the stationary law.
     stay, enter = fraction + rho * (1.0 - fraction), fraction * (1.0 - rho)
-    for k in range(1, n):  # n <= a few thousand beams, only when bursts are asked for
-        prev = u[k] < (stay if prev else enter)
-        out[k] = prev
-    return out
+    first = rng.random() < fraction
+    pair = 1.0 / (1.0 - stay) + 1.0 / enter
+    m = int(1.5 * n / pair) + 8
+    runs = np.empty((0, 2), dtype=np.int64)
+    while runs.sum() < n:
+        more = np.column_stack((rng.geometric(1.0 - stay, m), rng.geometric(enter, m)))
+        runs = np.vstack((runs, more))
+    seq = runs.ravel() if first else np.r_[rng.geometric(enter), runs.ravel()]
+    state = np.zeros(seq.size, dtype=bool)
+    state[0 if first else 1::2] = True
+    return np.repeat(state, seq)[:n]
 
 
 def apply_artefacts(r: np.ndarray, params: LaserParams, rng: np.random.Generator | None,

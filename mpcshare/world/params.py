@@ -80,7 +80,9 @@ class LaserParams:
         neighbouring beams gives a mixed pixel: one of the two beams reads a range uniformly
         between the near and the far surface.
     mixed_jump : float
-        Smallest discontinuity in [m] that can make a mixed pixel.
+        Smallest discontinuity in [m] that can make a mixed pixel (our choice: 0.3 m, the
+        edge of :mod:`mpcshare.world.scanstats`; neighbouring beams on an oblique wall can
+        differ by several cm without any edge between them).
     time_jitter : float
         Standard deviation in [s] of the interval between consecutive scans; each scan is
         taken a half-normal age before the step's time (never after it) at the pose the
@@ -113,7 +115,7 @@ class LaserParams:
     dark_dropout: Annotated[float, Field(ge=0, le=1)] = 0.5
     glass_dropout: Annotated[float, Field(ge=0, le=1)] = 0.9
     mixed_pixel: Annotated[float, Field(ge=0, le=1)] = 0.0
-    mixed_jump: Annotated[float, Field(gt=0)] = 0.05
+    mixed_jump: Annotated[float, Field(gt=0)] = 0.3
     time_jitter: Annotated[float, Field(ge=0, le=1)] = 0.0
     preset: Annotated[str, Field(max_length=4096)] = ""
 

@@ -1,0 +1,196 @@
+"""Study (issue 22, item 3): the studies' trials on fitted real lasers beside the ideal one.
+
+Each trial runs once per laser: the idealised LMS200 (every artefact off, the studies of
+before) and the presets fitted from real recordings (``mpcshare laser fit``, shipped in
+``mpcshare/scenarios/lasers/``: :data:`PRESETS`). The trials are subsets of three studies,
+smaller than the originals because the machine is shared (2 cores among many):
+
+- **predictive** (``study_predictive.py``): the envelope (paper-obstacles, tremor 0.08, the
+  person's look-ahead 1.2 m) over seeds, the doorway benchmark's layout at 0.65 m from three
+  start offsets, and every fault kind from 3 s on; ``scheme = "predictive"``;
+- **schemes** (``study_schemes.py``): seeded random fields and corridors (both drivers), the
+  predictive and the paper-stick schemes, and the human alone in the person's own world
+  (the scene is *passable* when that reaches the goal: a collaborative timeout there is a
+  freeze);
+- **faults** (``study_faults.py``): every fault kind from 3 s on, both paper scenarios,
+  the paper's scheme with the protective stop on.
+
+The jobs are ordered so that whatever has finished is balanced: the studies take turns,
+and each trial runs on every laser back to back. Per study and laser: collisions (and of
+them those with an obstacle the laser sees: ``mpcshare.sweep.trials.laser_trial``),
+falls, goals and freezes with 95 % Wilson intervals. Resumable: rows go to
+``runs/real_lasers.json`` as they finish, and a rerun skips them::
+
+    nohup nice -n 10 .venv/bin/python experiments/study_real_lasers.py figures &
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+from mpcshare.markdown import dict_table
+from mpcshare.safety.faults import FAULT_KINDS
+from mpcshare.sweep.study import wilson_interval
+
+HERE = Path(__file__).resolve().parent
+RUNS = HERE.parent / "runs"
+IDEAL = ""
+PRESETS = ("sena-wheelchair", "leg-tracker")
+LASERS = (IDEAL, *PRESETS)
+TREMOR = "human.tremor_amplitude=0.08"
+DOOR_SET = ("human.tremor_amplitude=0.08", "human.lapse_rate=0.2", "human.lapse_duration=0.5",
+            "human.route=[[1.0, 0.5], [1.0, 3.0]]", "sim.t_max=40.0")
+GROUPS = (("field", "route", 1401), ("field", "straight", 1402),
+          ("corridor", "route", 1403), ("corridor", "straight", 1404))
+SIZES = {"full": {"seeds": 8, "door_seeds": 1, "scenes": 3},
+         "quick": {"seeds": 1, "door_seeds": 1, "scenes": 1}}
+
+Job = tuple[str, str, str, str, int, tuple[str, ...], str]  # study, cell, scenario, mode,
+#                                                             seed, overrides, scheme
+
+
+def predictive_jobs(size: dict[str, int]) -> list[Job]:
+    out: list[Job] = []
+    for s in range(size["seeds"]):
+        out.append(("predictive", "envelope, look-ahead 1.2 m", "paper-obstacles",
+                    "collaborative", s, (TREMOR, "human.lookahead=1.2"), "predictive"))
+    for off in (0.0, 0.15, 0.30):
+        for s in range(size["door_seeds"]):
+            out.append(("predictive", "doorway 0.65 m", "paper-doorway", "collaborative", s,
+                        (*DOOR_SET, "obstacles.door.width=0.65",
+                         f"start=[{1.0 + off}, 0.5, 1.5707963267948966]"), "predictive"))
+    for kind in FAULT_KINDS:
+        out.append(("predictive", "faults from 3 s", "paper-obstacles", "collaborative", 0,
+                    (TREMOR, f'faults=[{{kind="{kind}", start=3.0, duration=inf}}]'),
+                    "predictive"))
+    return out
+
+
+def fault_jobs() -> list[Job]:
+    out: list[Job] = []
+    for scenario in ("paper-obstacles", "paper-doorway"):
+        for kind in FAULT_KINDS:
+            out.append(("faults", f"{scenario}, protective stop", scenario, "collaborative", 0,
+                        (TREMOR, "safety.protective_stop=true",
+                         f'faults=[{{kind="{kind}", start=3.0, duration=inf}}]'), "paper"))
+    return out
+
+
+def scheme_jobs(size: dict[str, int], scene_dir: Path) -> list[Job]:
+    from mpcshare.sweep.scenes import write_scenes
+
+    sys.path.insert(0, str(HERE))  # study_schemes' scene parameters, not a copy of them
+    from study_schemes import group_params
+
+    out: list[Job] = []
+    for kind, driver, seed in GROUPS:
+        for sc in write_scenes(scene_dir, kind, size["scenes"], seed,
+                               group_params(kind, driver), prefix=f"{kind}-{driver}"):
+            out.append(("passable", sc.name, str(sc.human_path), "human", 0, (), "paper"))
+            for scheme in ("predictive", "paper-stick"):
+                out.append(("schemes", scheme, str(sc.path), "collaborative", 0, (), scheme))
+    return out
+
+
+def interleave(*lists: list[Job]) -> list[Job]:
+    """The studies take turns, job by job."""
+    out: list[Job] = []
+    for i in range(max(len(x) for x in lists)):
+        out += [x[i] for x in lists if i < len(x)]
+    return out
+
+
+def run_one(job: Job, laser: str) -> dict[str, Any]:
+    from mpcshare.runspec import RunSpec
+    from mpcshare.sweep.trials import laser_trial
+
+    study, cell, scenario, mode, seed, overrides, scheme = job
+    extra = (f"laser.preset={laser}",) if laser else ()
+    s = laser_trial(RunSpec(scenario, mode, seed, overrides + extra, scheme=scheme))
+    return {"study": study, "cell": cell, "scenario": scenario, "seed": seed, "laser": laser,
+            "overrides": list(overrides), "termination": s["termination"], "hit": s.get("hit"),
+            "seen": s.get("hit_seen_by_laser"), "wall": s["wall_time_s"]}
+
+
+def _key(job: Job, laser: str) -> str:
+    return json.dumps([job[0], job[1], job[2], job[3], job[4], list(job[5]), job[6], laser])
+
+
+def _rate(k: int, n: int) -> str:
+    lo, hi = wilson_interval(k, n)
+    return f"{k}/{n} [{100 * lo:.0f}-{100 * hi:.0f} %]"
+
+
+def tables(rows: list[dict[str, Any]]) -> str:
+    passable = {r["cell"]: r["termination"] == "goal" for r in rows if r["study"] == "passable"}
+    text = []
+    for study in ("predictive", "schemes", "faults"):
+        cells: dict[tuple[str, str], list[dict[str, Any]]] = {}
+        for r in rows:
+            if r["study"] == study:
+                cells.setdefault((r["cell"], r["laser"] or "ideal"), []).append(r)
+        out = []
+        for (cell, laser), rs in sorted(cells.items()):
+            ends = [r["termination"] for r in rs]
+            if study == "schemes":
+                name = lambda r: Path(r["scenario"]).stem  # noqa: E731
+                freeze = sum(r["termination"] == "timeout" and passable.get(name(r), False)
+                             for r in rs)
+            else:
+                freeze = ends.count("timeout") + ends.count("stopped")
+            seen = sum(1 for r in rs if r["seen"])
+            hits = sorted({r["hit"] for r in rs if r["hit"]})
+            out.append({"cell": cell, "laser": laser, "trials": len(rs),
+                        "collisions": _rate(ends.count("collision"), len(rs))
+                        + (f" ({', '.join(hits)})" if hits else ""),
+                        "with what the laser sees": seen,
+                        "falls": ends.count("fall"), "goal": _rate(ends.count("goal"), len(rs)),
+                        "freezes": _rate(freeze, len(rs))})
+        if out:
+            text += [f"## {study}\n", dict_table(out), ""]
+    return "\n".join(text)
+
+
+def main(out_dir: str | Path = "figures", quick: bool = False, workers: int = 1) -> None:
+    """Run the jobs not yet in the store, writing ``studies/real_lasers.md`` as they come."""
+    size = SIZES["quick" if quick else "full"]
+    RUNS.mkdir(exist_ok=True)
+    store = RUNS / ("real_lasers_quick.json" if quick else "real_lasers.json")
+    jobs = interleave(predictive_jobs(size), scheme_jobs(size, RUNS / "scenes" / "real_lasers"),
+                      fault_jobs())
+    rows: list[dict[str, Any]] = json.loads(store.read_text()) if store.exists() else []
+    done = {r["key"] for r in rows}
+    todo = [(j, laser) for j in jobs for laser in (LASERS if j[0] != "passable" else (IDEAL,))
+            if _key(j, laser) not in done]
+    path = Path(out_dir) / "studies" / "real_lasers.md"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    from mpcshare.atomic import atomic_write_text
+
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(workers) as pool:
+        futures = [(pool.submit(run_one, j, laser), _key(j, laser)) for j, laser in todo]
+        for i, (f, key) in enumerate(futures):
+            rows.append({**f.result(), "key": key})
+            atomic_write_text(store, json.dumps(rows) + "\n")
+            span = time.perf_counter() - t0
+            head = ["# The studies on fitted real lasers beside the ideal one (issue 22)\n",
+                    "`nice -n 10 .venv/bin/python experiments/study_real_lasers.py figures` "
+                    f"({len(rows)} of {len(rows) - i - 1 + len(todo)} runs done, this session "
+                    f"{i + 1} in {span / 60:.1f} min on {workers} worker(s), the machine "
+                    f"shared). Lasers: ideal (the LMS200 of every study so far) and the "
+                    f"presets {', '.join(PRESETS)}. Freeze: a timeout or a safe stop "
+                    "(schemes: a timeout where the person alone reaches the goal in their own "
+                    "world).\n"]
+            atomic_write_text(path, "\n".join(head) + "\n" + tables(rows) + "\n")
+            print(f"{i + 1}/{len(todo)} {key[:70]} {span:.0f} s", flush=True)
+
+
+if __name__ == "__main__":
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    workers = next((int(a.split("=")[1]) for a in sys.argv if a.startswith("--workers=")), 1)
+    main(args[0] if args else "figures", quick="--quick" in sys.argv, workers=workers)
