@@ -28,6 +28,8 @@ from mpcshare.atomic import atomic_write_text
 from mpcshare.runspec import RunSpec
 from mpcshare.scenario import load_scenario
 from mpcshare.sweep.study import md_table
+from mpcshare.laser_preset import read_preset
+from mpcshare.world.laser_fit import MATCHED, compare_preset, laser_params
 from mpcshare.world.recordings import Recording, read_recording
 from mpcshare.world.scanstats import scan_statistics
 
@@ -43,6 +45,18 @@ RECORDINGS = {
     "leg tracker, standing still (Hokuyo, ROS 1)": "leg_tracker_demo_stationary_simple.bag",
     "SENA wheelchair (SICK LMS, ROS 2)": "sena_wheelchair_ros2",
 }
+#: The preset fitted from each recording (``mpcshare laser fit``; mpcshare/scenarios/lasers).
+PRESET_OF = {
+    "radish_intel-corrected.log.gz": "intel",
+    "radish_freiburg-079-corrected.log.gz": "freiburg-079",
+    "radish_aces-corrected.log.gz": "aces",
+    "csm_laserazosSM3.log": "laserazos-carmen",
+    "laserazos_ros1.bag": "laserazos",
+    "leg_tracker_demo_stationary_simple.bag": "leg-tracker",
+    "sena_wheelchair_ros2": "sena-wheelchair",
+}
+#: How far a fitted statistic may be from the recording's (issue 22's target).
+FACTOR = 1.5
 
 
 def simulated(seed: int = 0, still_steps: int = 40) -> Recording:
@@ -86,18 +100,60 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     out = Path(out_dir) / "studies"
     out.mkdir(parents=True, exist_ok=True)
     stats: dict[str, dict[str, Any]] = {}
+    fits: dict[str, tuple[str, dict[str, Any], dict[str, Any]]] = {}
     for label, f in RECORDINGS.items():
         path = REALDATA / f
         if path.exists():
-            stats[label] = scan_statistics(read_recording(path),
-                                           max_scans=200 if quick else 2000)
+            rec = read_recording(path)
+            stats[label] = scan_statistics(rec, max_scans=200 if quick else 2000)
+            preset = PRESET_OF[f]
+            fits[label] = (preset, *compare_preset(rec, laser_params(read_preset(preset)),
+                                                   max_scans=200 if quick else 2000))
     sim = scan_statistics(simulated())
     stats["simulated LMS200 (paper-doorway, noise 5 mm)"] = sim
     fig = plotting.plot_laser_comparison(stats)
     plotting.save_figure(fig, out / f"{NAME}.png")
     text = fragment(stats, sim, time.perf_counter() - t0, quick)
+    text += fitted_fragment(fits)
     atomic_write_text(out / f"{NAME}.md", text)
-    return {"stats": stats}
+    return {"stats": stats, "fits": fits}
+
+
+def _ratio(m: Any, s: Any) -> float:
+    ok = m is not None and s is not None and math.isfinite(m) and math.isfinite(s)
+    return s / m if ok and m > 0 else math.nan
+
+
+def fitted_fragment(fits: dict[str, tuple[str, dict[str, Any], dict[str, Any]]]) -> str:
+    """The second table: each recording's statistics beside its fitted preset's."""
+    rows, met, judged = [], 0, 0
+    for label, (preset, m, s) in fits.items():
+        row = [label, f"`{preset}`"]
+        for _, stat in MATCHED:
+            r = _ratio(m.get(stat), s.get(stat))
+            fmt = _mm if stat == "static_noise_m" else _pct
+            row.append(f"{fmt(m.get(stat))} / {fmt(s.get(stat))}"
+                       + (f" ({r:.2f})" if math.isfinite(r) else ""))
+            if math.isfinite(r):
+                judged += 1
+                met += 1 / FACTOR <= r <= FACTOR
+        rows.append(row)
+    heads = ["recording", "preset", "NaN", "dropouts", "mixed pixels", "static noise [mm]",
+             "beyond 5 sigma"]
+    return "\n".join([
+        "### The fitted presets against their recordings (issue 22, item 2)", "",
+        "Each recording's statistics beside those of the preset fitted from it (`mpcshare "
+        "laser fit`, shipped in `mpcshare/scenarios/lasers/`), the preset replayed on the "
+        "recording's own geometry (`mpcshare.world.laser_fit.compare_preset`: the returns "
+        "with their measured artefacts taken out as the exact ranges, the recording's "
+        "angles and poses, scans at a repeated pose sharing one geometry), with draws other "
+        "than the fit's and the rates averaged over 4 replays. Cells: recording / fitted "
+        "model (simulated over recorded); a blank ratio where the recording's own is 0 or "
+        "not measurable (the Radish logs have no static pairs: their presets keep 5 mm, "
+        "no tail).", "",
+        md_table(heads, rows), "",
+        f"Target (within a factor {FACTOR}): {met} of the {judged} measurable statistics.",
+        ""]) + "\n"
 
 
 def contradictions(stats: dict[str, dict[str, Any]], sim: dict[str, Any]) -> list[str]:

@@ -468,3 +468,15 @@ def fit_laser(rec: Recording, max_scans: int = 2000, seed: int = 0,
     values = {k: v if isinstance(v, str) else (int(v) if k == "beams" else float(v))
               for k, v in values.items()}  # plain numbers (numpy's would not print as TOML)
     return LaserFit(values=values, measured=measured, simulated=simulated, notes=notes)
+
+
+def compare_preset(rec: Recording, params: LaserParams, max_scans: int = 2000, seed: int = 1
+                   ) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(the recording's statistics, a model's replayed on its geometry) over the same scans.
+
+    The scans are those a fit uses (:func:`fit_laser`'s selection); ``seed`` should differ
+    from the fit's, so the comparison is not the draws the fit was refined on.
+    """
+    sub = _selected(rec, max_scans)
+    measured = scan_statistics(sub, max_scans=len(sub))
+    return measured, replayed_statistics(sub, params, np.random.default_rng(seed))
