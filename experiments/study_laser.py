@@ -25,10 +25,10 @@ import numpy as np
 
 from mpcshare import plotting
 from mpcshare.atomic import atomic_write_text
+from mpcshare.laser_preset import read_preset
 from mpcshare.runspec import RunSpec
 from mpcshare.scenario import load_scenario
 from mpcshare.sweep.study import md_table
-from mpcshare.laser_preset import read_preset
 from mpcshare.world.laser_fit import MATCHED, compare_preset, laser_params
 from mpcshare.world.recordings import Recording, read_recording
 from mpcshare.world.scanstats import scan_statistics

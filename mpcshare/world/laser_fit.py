@@ -33,8 +33,9 @@ Then the method of simulated moments: the model is run on the recording's own ge
 (:func:`replay`: each scan's returns, with its measured artefacts taken out, as the exact
 ranges; scans at a repeated pose share the first's), the same statistics are measured, and
 the rates (NaN, dropout, mixed pixel, tail) are scaled by the square root of measured over
-simulated, up to :data:`CALIBRATION_ROUNDS` times while the worst mismatch shrinks. Surfaces (``dark_dropout``, ``glass_dropout``)
-need labelled surfaces, which no recording has: they stay at their defaults.
+simulated, up to :data:`CALIBRATION_ROUNDS` times while the worst mismatch shrinks.
+Surfaces (``dark_dropout``, ``glass_dropout``) need labelled surfaces, which no recording
+has: they stay at their defaults.
 """
 
 from __future__ import annotations
