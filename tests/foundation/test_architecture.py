@@ -44,6 +44,7 @@ BASE = frozenset({
     "toml_writer",  # values as TOML text (the scenario format and the sweep specs write it)
     "footprint",  # the footprint's clearance to points (deliberative and sequencer)
     "predictive_params",  # the predictive scheme's parameters (its mediator and sequencer)
+    "laser_preset",  # laser presets: the [laser] table a scenario's laser.preset names
 })
 
 #: Part -> the parts directly below it that it may import (and, through them, theirs).
