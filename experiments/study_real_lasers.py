@@ -42,6 +42,11 @@ RUNS = HERE.parent / "runs"
 IDEAL = ""
 PRESETS = ("sena-wheelchair", "leg-tracker")
 LASERS = (IDEAL, *PRESETS)
+#: The memories' support rule (``predictive.memory_support``, ``safety.protective_support``):
+#: off (every study before issue 22), and 3 cm (a lone return is checked, not remembered).
+VARIANTS = {"support 3 cm": ("predictive.memory_support=0.03",
+                             "safety.protective_support=0.03"),
+            "no support": ()}
 TREMOR = "human.tremor_amplitude=0.08"
 DOOR_SET = ("human.tremor_amplitude=0.08", "human.lapse_rate=0.2", "human.lapse_duration=0.5",
             "human.route=[[1.0, 0.5], [1.0, 3.0]]", "sim.t_max=40.0")
@@ -105,20 +110,21 @@ def interleave(*lists: list[Job]) -> list[Job]:
     return out
 
 
-def run_one(job: Job, laser: str) -> dict[str, Any]:
+def run_one(job: Job, laser: str, variant: str = "no support") -> dict[str, Any]:
     from mpcshare.runspec import RunSpec
     from mpcshare.sweep.trials import laser_trial
 
     study, cell, scenario, mode, seed, overrides, scheme = job
-    extra = (f"laser.preset={laser}",) if laser else ()
+    extra = ((f"laser.preset={laser}",) if laser else ()) + VARIANTS[variant]
     s = laser_trial(RunSpec(scenario, mode, seed, overrides + extra, scheme=scheme))
     return {"study": study, "cell": cell, "scenario": scenario, "seed": seed, "laser": laser,
-            "overrides": list(overrides), "termination": s["termination"], "hit": s.get("hit"),
-            "seen": s.get("hit_seen_by_laser"), "wall": s["wall_time_s"]}
+            "variant": variant, "overrides": list(overrides), "termination": s["termination"],
+            "hit": s.get("hit"), "seen": s.get("hit_seen_by_laser"), "wall": s["wall_time_s"]}
 
 
-def _key(job: Job, laser: str) -> str:
-    return json.dumps([job[0], job[1], job[2], job[3], job[4], list(job[5]), job[6], laser])
+def _key(job: Job, laser: str, variant: str = "no support") -> str:
+    key = [job[0], job[1], job[2], job[3], job[4], list(job[5]), job[6], laser]
+    return json.dumps(key if variant == "no support" else [*key, variant])
 
 
 def _rate(k: int, n: int) -> str:
@@ -130,27 +136,28 @@ def tables(rows: list[dict[str, Any]]) -> str:
     passable = {r["cell"]: r["termination"] == "goal" for r in rows if r["study"] == "passable"}
     text = []
     for study in ("predictive", "schemes", "faults"):
-        cells: dict[tuple[str, str], list[dict[str, Any]]] = {}
+        cells: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
         for r in rows:
             if r["study"] == study:
-                cells.setdefault((r["cell"], r["laser"] or "ideal"), []).append(r)
+                cells.setdefault((r["cell"], r.get("variant", "no support"),
+                                  r["laser"] or "ideal"), []).append(r)
         out = []
-        for (cell, laser), rs in sorted(cells.items()):
+        for (cell, variant, laser), rs in sorted(cells.items()):
             ends = [r["termination"] for r in rs]
             if study == "schemes":
                 name = lambda r: Path(r["scenario"]).stem  # noqa: E731
                 freeze = sum(r["termination"] == "timeout" and passable.get(name(r), False)
                              for r in rs)
-            else:
-                freeze = ends.count("timeout") + ends.count("stopped")
+            else:  # a safe stop after a fault is the intended end, not a freeze
+                freeze = ends.count("timeout")
             seen = sum(1 for r in rs if r["seen"])
             hits = sorted({r["hit"] for r in rs if r["hit"]})
-            out.append({"cell": cell, "laser": laser, "trials": len(rs),
+            out.append({"cell": cell, "memories": variant, "laser": laser, "trials": len(rs),
                         "collisions": _rate(ends.count("collision"), len(rs))
                         + (f" ({', '.join(hits)})" if hits else ""),
                         "with what the laser sees": seen,
                         "falls": ends.count("fall"), "goal": _rate(ends.count("goal"), len(rs)),
-                        "freezes": _rate(freeze, len(rs))})
+                        "safe stops": ends.count("stopped"), "freezes": _rate(freeze, len(rs))})
         if out:
             text += [f"## {study}\n", dict_table(out), ""]
     return "\n".join(text)
@@ -165,15 +172,16 @@ def main(out_dir: str | Path = "figures", quick: bool = False, workers: int = 1)
                       fault_jobs())
     rows: list[dict[str, Any]] = json.loads(store.read_text()) if store.exists() else []
     done = {r["key"] for r in rows}
-    todo = [(j, laser) for j in jobs for laser in (LASERS if j[0] != "passable" else (IDEAL,))
-            if _key(j, laser) not in done]
+    todo = [(j, laser, v) for v in VARIANTS for j in jobs
+            for laser in (LASERS if j[0] != "passable" else (IDEAL,))
+            if (j[0] != "passable" or v == "no support") and _key(j, laser, v) not in done]
     path = Path(out_dir) / "studies" / "real_lasers.md"
     path.parent.mkdir(parents=True, exist_ok=True)
     from mpcshare.atomic import atomic_write_text
 
     t0 = time.perf_counter()
     with ProcessPoolExecutor(workers) as pool:
-        futures = [(pool.submit(run_one, j, laser), _key(j, laser)) for j, laser in todo]
+        futures = [(pool.submit(run_one, j, laser, v), _key(j, laser, v)) for j, laser, v in todo]
         for i, (f, key) in enumerate(futures):
             rows.append({**f.result(), "key": key})
             atomic_write_text(store, json.dumps(rows) + "\n")
@@ -183,9 +191,10 @@ def main(out_dir: str | Path = "figures", quick: bool = False, workers: int = 1)
                     f"({len(rows)} of {len(rows) - i - 1 + len(todo)} runs done, this session "
                     f"{i + 1} in {span / 60:.1f} min on {workers} worker(s), the machine "
                     f"shared). Lasers: ideal (the LMS200 of every study so far) and the "
-                    f"presets {', '.join(PRESETS)}. Freeze: a timeout or a safe stop "
+                    f"presets {', '.join(PRESETS)}. Freeze: a timeout "
                     "(schemes: a timeout where the person alone reaches the goal in their own "
-                    "world).\n"]
+                    "world); a safe stop after an injected fault is not one. Memories: the "
+                    "support rule off (as every study before) or 3 cm.\n"]
             atomic_write_text(path, "\n".join(head) + "\n" + tables(rows) + "\n")
             print(f"{i + 1}/{len(todo)} {key[:70]} {span:.0f} s", flush=True)
 

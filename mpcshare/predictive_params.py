@@ -76,6 +76,10 @@ class PredictiveParams:
     memory : float
         Perceived points that leave the laser's view are remembered until the platform
         is this far from them, in [m] (:class:`mpcshare.safety.protective.ProtectiveField`).
+    memory_support : float
+        0 (default): every return is remembered; above 0 [m], only those with another
+        return within this distance, in the scan or the previous one (a real laser's lone
+        mixed pixels and outliers are not kept: ``ProtectiveField``'s ``support``).
     alpha_band : float
         Width of the blend into the correction phase on P_h (dimensionless): the predictive
         mediator's alpha is eq. 5's times clip((P0 - P_h) / alpha_band, 0, 1), continuous
@@ -162,6 +166,7 @@ class PredictiveParams:
     solver: Literal["sqp", "ipopt", "sqpmethod", "fatrop"] = "sqp"
     qp: Literal["daqp", "osqp"] = "daqp"
     memory: NonNeg = 1.5
+    memory_support: NonNeg = 0.0
     alpha_band: Pos = 0.2
     alpha_rate: Pos = 2.0
     alpha_release: Pos = 0.5

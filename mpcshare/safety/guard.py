@@ -89,7 +89,8 @@ class SafetyGuard:
         self.protective: ProtectiveField | None = None
         if safety.protective_stop:
             self.protective = ProtectiveField.for_platform(
-                platform, self.T, safety.protective_margin, safety.protective_memory)
+                platform, self.T, safety.protective_margin, safety.protective_memory,
+                safety.protective_support)
 
     @property
     def needs_points(self) -> bool:

@@ -68,6 +68,11 @@ class SafetyParams:
         (ours: 1.5 m; the laser sees 180 degrees ahead, and a turn swings the footprint
         through what it has passed; returns are remembered only if they came within the
         stop's reach, about 0.6 m).
+    protective_support : float
+        0 (default): every return is remembered; above 0 [m], only those with another
+        return within this distance, in the scan or the previous one (a real laser's lone
+        mixed pixels and outliers are checked in their step, not kept:
+        :class:`~mpcshare.safety.protective.ProtectiveField`'s ``support``).
     """
 
     __pydantic_config__ = ConfigDict(extra="forbid")
@@ -86,3 +91,4 @@ class SafetyParams:
     protective_stop: bool = False
     protective_margin: NonNeg = 0.02
     protective_memory: NonNeg = 1.5
+    protective_support: NonNeg = 0.0

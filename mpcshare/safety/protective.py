@@ -120,6 +120,21 @@ def _evenly_spaced(scan: LaserScan) -> bool:
 _AROUND = np.array([-1, 0, 1])
 
 
+def supported(points: np.ndarray, previous: np.ndarray, radius: float) -> np.ndarray:
+    """(n,) which points have another, or one of ``previous``, within ``radius`` [m].
+
+    See :class:`ProtectiveField`'s ``support``.
+    """
+    n = points.shape[0]
+    if n == 0:
+        return np.zeros(0, dtype=bool)
+    others = np.concatenate([points, previous]) if previous.shape[0] else points
+    d2 = ((points[:, None, :] - others[None, :, :]) ** 2).sum(axis=2)
+    near = d2 <= radius * radius
+    near[np.arange(n), np.arange(n)] = False  # not itself
+    return near.any(axis=1)
+
+
 def footprint_clearance(
     poses: np.ndarray, points: np.ndarray, half_length: float, half_width: float
 ) -> np.ndarray:
@@ -205,10 +220,20 @@ class ProtectiveField:
         Points farther than this from the platform's reference point, in [m], are neither
         checked nor remembered (they cannot be touched within one period and a stop); see
         :meth:`for_platform`.
+    support : float
+        0 (default): every return within reach is remembered. Above 0 [m]: a return is
+        remembered only when another return of this scan, or one of the previous scan,
+        lies within ``support`` of it; an unsupported one is checked in its own step only.
+        A real surface near the platform is hit by several beams, and where it is hit by
+        one (a thin pole) it is hit there again in the next scan; a real scanner's mixed
+        pixel or heavy-tail outlier is a lone point that does not come back at the same
+        place. Without it such a phantom within :data:`KEEP_WITHIN` of the footprint would
+        be kept for as long as the platform stands, and every plan near it refused (the
+        predictive scheme froze on fitted real lasers so, issue 22).
     """
 
     def __init__(self, half_length: float, half_width: float, margin: float, memory: float,
-                 reach: float) -> None:
+                 reach: float, support: float = 0.0) -> None:
         for name, val in (("half_length", half_length), ("half_width", half_width),
                           ("reach", reach)):
             if not (math.isfinite(val) and val > 0):
@@ -217,6 +242,9 @@ class ProtectiveField:
             raise ValueError(f"margin: must be >= 0 in [m], got {margin}")
         if not (math.isfinite(memory) and memory >= 0):
             raise ValueError(f"memory: must be >= 0 in [m], got {memory}")
+        if not (math.isfinite(support) and support >= 0):
+            raise ValueError(f"support: must be >= 0 in [m], got {support}")
+        self.support = float(support)
         self.half_length = float(half_length)
         self.half_width = float(half_width)
         self.margin = float(margin)
@@ -226,7 +254,7 @@ class ProtectiveField:
 
     @classmethod
     def for_platform(cls, platform: PlatformParams, T: float, margin: float,
-                     memory: float) -> ProtectiveField:
+                     memory: float, support: float = 0.0) -> ProtectiveField:
         """The field of a platform driven with period ``T`` [s].
 
         Its reach is the farthest a point can be from the reference point and still be
@@ -237,12 +265,13 @@ class ProtectiveField:
         hl, hw = 0.5 * platform.length, 0.5 * platform.width
         reach = (platform.v_max * T + platform.v_max ** 2 / (2.0 * platform.a_max)
                  + math.hypot(hl, hw) + margin + 1e-3)
-        return cls(hl, hw, margin, memory, reach)
+        return cls(hl, hw, margin, memory, reach, support)
 
     def reset(self) -> None:
         """Forget every point."""
         self._memory = np.zeros((0, 2))
         self._last = np.zeros((0, 2))
+        self._prev = np.zeros((0, 2))  # the previous scan's returns within reach (support)
         self._points = self._memory
         self._merged = 0  # memory size after the last merge
 
@@ -274,6 +303,11 @@ class ProtectiveField:
             points = np.zeros((0, 2))
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         cur = pts[np.hypot(pts[:, 0] - x, pts[:, 1] - y) <= self.reach]  # False for NaN
+        lone = np.zeros((0, 2))
+        if self.support > 0.0:
+            ok = supported(cur, self._prev, self.support)
+            self._prev = cur
+            cur, lone = cur[ok], cur[~ok]
         # One footprint distance for the current returns and the candidates together.
         nc = cur.shape[0]
         both = np.concatenate([cur, cand]) if cand.shape[0] else cur
@@ -296,6 +330,8 @@ class ProtectiveField:
         self._memory = cand
         self._last = rest  # the close ones are in the memory already
         self._points = np.concatenate([cand, rest]) if rest.shape[0] else cand
+        if lone.shape[0]:  # checked in this step, not remembered
+            self._points = np.concatenate([self._points, lone])
 
     @property
     def memory_points(self) -> np.ndarray:

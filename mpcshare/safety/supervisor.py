@@ -263,17 +263,18 @@ class SafetySupervisor:
         # count_nonzero instead of .any() / .mean(): the same answers (the fraction is
         # the same correctly rounded quotient), without ndarray.mean's Python-level
         # overhead, a few us per step on a 361-beam scan.
-        if not np.count_nonzero(valid):
-            if no_return.all():
-                # Every beam +inf is, by REP 117, a valid reading of open space: a fault
-                # only where the scenario says the laser must see something.
-                if p.empty_scan_is_fault:
-                    faults.append("scan_empty")
-                    return faults, True
-            else:
-                faults.append("scan_invalid")
+        if not np.count_nonzero(valid) and not np.count_nonzero(bad):
+            # Every beam +inf is, by REP 117, a valid reading of open space: a fault
+            # only where the scenario says the laser must see something.
+            if p.empty_scan_is_fault:
+                faults.append("scan_empty")
                 return faults, True
+        elif not np.count_nonzero(valid | no_return):
+            faults.append("scan_invalid")  # not one beam measured anything
+            return faults, True
         elif np.count_nonzero(bad) / bad.size >= p.max_invalid_fraction:
+            # Open space read by a real scanner (REP 117's +inf) with a few invalid beams
+            # (NaN) is judged by the invalid fraction, as a scan with returns is.
             faults.append("scan_invalid")
             return faults, True
         return faults, False

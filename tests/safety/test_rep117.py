@@ -113,3 +113,52 @@ def test_a_scan_of_codes_is_invalid_and_brakes_while_inf_is_open_space():
     assert sup._scan_faults(0.0, _scan(np.full(361, 81.83)))[1]
     assert sup._scan_faults(0.0, _scan(np.full(361, math.nan)))[1]
     assert not sup._scan_faults(0.0, _scan(np.full(361, math.inf)))[1]
+
+
+def test_open_space_with_a_few_invalid_beams_is_not_an_invalid_scan():
+    """A Hokuyo in open space: every beam +inf but 2 % NaN, no return at all. By REP 117
+    the +inf beams are valid readings (free to range_max): the scan is judged by its
+    invalid fraction, not refused. (Break: the old rule, any scan without a return that
+    is not all +inf is invalid; the supervisor then braked on it and the predictive
+    scheme remembered the blocked scan's points: a fitted Hokuyo froze in open space.)"""
+    r = np.full(361, math.inf)
+    r[::50] = math.nan
+    sup = SafetySupervisor(SafetyParams(), 0.1)
+    assert sup._scan_faults(0.0, _scan(r)) == ([], False)
+    strict = SafetySupervisor(SafetyParams(max_invalid_fraction=0.01), 0.1)
+    assert strict._scan_faults(0.0, _scan(r))[1]  # above the scenario's bound: invalid
+
+
+def _lone_and_wall(field, pose):
+    """A wall of returns 3 cm off the footprint's front and one lone return beside it."""
+    wall = np.column_stack([np.full(41, HL + 0.03), np.linspace(-0.2, 0.2, 41)])
+    lone = np.array([[0.2, HW + 0.02]])
+    field.observe(pose, None, points=np.concatenate([wall, lone]))
+    field.observe(pose, None, points=np.zeros((0, 2)))  # both now out of view: memory
+    return field.memory_points.tolist(), lone[0].tolist(), wall
+
+
+def test_with_support_a_lone_return_is_checked_but_not_remembered():
+    """A mixed pixel or a tail outlier near the footprint is a lone return: with the
+    support rule it is checked in its step, never kept; a wall of returns is kept as
+    before; without the rule (the default) both are kept. (Break: skip the rule, and the
+    lone point stays remembered for as long as the platform stands.)"""
+    pose = np.zeros(3)
+    kept, lone, wall = _lone_and_wall(ProtectiveField(HL, HW, 0.02, 1.5, 1.0), pose)
+    assert lone in kept and len(kept) == 42
+    f = ProtectiveField(HL, HW, 0.02, 1.5, 1.0, support=0.03)
+    f.observe(pose, None, points=np.concatenate([wall, [lone]]))
+    assert lone in f.points.tolist()  # checked in its own step
+    f.observe(pose, None, points=np.zeros((0, 2)))
+    assert lone not in f.memory_points.tolist() and len(f.memory_points) == 41
+
+
+def test_with_support_a_thin_pole_seen_twice_is_remembered():
+    """One beam on a thin pole, the same place in two consecutive scans: supported by the
+    previous scan, so remembered once out of view."""
+    f = ProtectiveField(HL, HW, 0.02, 1.5, 1.0, support=0.03)
+    pole = np.array([[0.2, HW + 0.02]])
+    f.observe(np.zeros(3), None, points=pole)
+    f.observe(np.zeros(3), None, points=pole + 0.005)
+    f.observe(np.zeros(3), None, points=np.zeros((0, 2)))
+    assert len(f.memory_points) >= 1

@@ -143,7 +143,8 @@ class PredictiveSequencer:
                                   **opts)
         hl, hw = 0.5 * platform.length, 0.5 * platform.width
         reach = platform.v_max * self.N * self.T + math.hypot(hl, hw) + params.margin + 0.05
-        self.memory = ProtectiveField(hl, hw, params.margin, params.memory, reach)
+        self.memory = ProtectiveField(hl, hw, params.margin, params.memory, reach,
+                                      params.memory_support)
         self.reset()
 
     def reset(self) -> None:
