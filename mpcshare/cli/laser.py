@@ -67,7 +67,15 @@ def _fit(args: argparse.Namespace) -> int:
         raise InputError("argument", "--max-scans", f"must be in [2, 10^6], got {args.max_scans}")
     t0 = time.perf_counter()
     rec = read_recording(args.recording, scan=args.scan)
-    fit = fit_laser(rec, max_scans=args.max_scans, seed=args.seed)
+    if len(rec) < 2 or max(len(sc.ranges) for sc in rec.scans) < 3:
+        raise InputError(str(args.recording), "(scans)", "a fit needs at least 2 scans of at "
+                         "least 3 beams")
+    try:
+        fit = fit_laser(rec, max_scans=args.max_scans, seed=args.seed)
+    except (ValueError, ArithmeticError) as e:  # a layout or limits no laser model takes
+        msg = str(e).splitlines()
+        raise InputError(str(args.recording), "(scans)", "cannot fit the laser model: "
+                         + (msg[-2].strip() if len(msg) > 2 else str(e))) from None
     text = preset_to_toml(fit.values, fit_comments(args.recording, rec, fit, MATCHED))
     atomic_write_text(out, text)
     print(f"{out}: [laser] of {len(rec)} scans of {args.recording} "

@@ -256,6 +256,8 @@ def fit_noise(d: np.ndarray, quantum: float, rng: np.random.Generator,
     and 10 (the shape of the tail); the best candidate wins.
     """
     s0, _ = static_noise_stats(d)
+    if not (math.isfinite(s0) and s0 > 0):
+        return 0.0, 0.0, 0.0  # the static ranges never change: no noise to tell
     a = np.abs(d[np.abs(d) < STATIC_GATE])
     levels = math.sqrt(2.0) * s0 * np.array([2.0, 5.0, 10.0])
     weight = np.array([0.1, 1.0, 0.1])

@@ -136,3 +136,21 @@ def test_bad_presets_are_input_errors_naming_the_key(tmp_path):
     with pytest.raises(InputError) as e:
         load_scenario("paper-doorway", [f"laser.preset={bad}"])
     assert "beams" in e.value.key
+
+
+def test_recordings_no_model_takes_are_one_error_line(tmp_path):
+    """Beams 0.03 deg apart (below the model's 1e-3 rad) and ranges that never change:
+    one error line and exit 2, or a fit with no noise; never a traceback."""
+    from mpcshare.world.scan import LaserScan
+
+    def bag(inc, name):
+        scans = [LaserScan(-0.1, -0.1 + inc * 99, inc, 0.05, 8.0, np.full(100, 2.0),
+                           time=0.1 * k) for k in range(5)]
+        return write_bag(tmp_path / name, scans, np.zeros((5, 3)))
+
+    run = subprocess.run([sys.executable, "-m", "mpcshare", "laser", "fit",
+                          str(bag(0.0005, "fine.bag")), "--out", str(tmp_path / "a.toml")],
+                         capture_output=True, text=True)
+    assert run.returncode == 2 and run.stderr.count("\n") == 1, run.stderr
+    fit = fit_laser(read_recording(bag(0.01, "still.bag")))
+    assert fit.values["noise_std"] == 0.0 and fit.values["beams"] == 100
