@@ -40,7 +40,7 @@ from typing import Any
 from mpcshare.loop import TRACE_COLUMNS, StepRecord
 from mpcshare.node.config import NodeConfig
 from mpcshare.node.core import SharedControlNode
-from mpcshare.node.messages import pose2d_of, scan_of
+from mpcshare.node.messages import scan_of
 from mpcshare.runspec import RunSpec
 
 __all__ = ["STATE_KEYS", "NodeAdapter"]
@@ -137,16 +137,19 @@ class NodeAdapter:
 
     def odom(self, msg: Any, stamp: float) -> None:
         """A ``nav_msgs/Odometry``."""
-        tw = msg.twist.twist
-        with self.lock:
-            self.core.on_odom(pose2d_of(msg.pose.pose), (tw.linear.x, tw.angular.z),
-                              self._stamp(stamp))
+        tw, p = msg.twist.twist, msg.pose.pose
+        q = p.orientation
+        with self.lock:  # the core reads the quaternion: one of norm 0 is rejected
+            self.core.on_odometry((p.position.x, p.position.y), (q.x, q.y, q.z, q.w),
+                                  (tw.linear.x, tw.angular.z), self._stamp(stamp))
             self.arrived.notify_all()
 
     def goal(self, msg: Any) -> None:
         """A ``geometry_msgs/PoseStamped``: the ANM's destination."""
+        p = msg.pose
+        q = p.orientation
         with self.lock:
-            self.core.on_goal(pose2d_of(msg.pose))
+            self.core.on_goal_pose((p.position.x, p.position.y), (q.x, q.y, q.z, q.w))
 
     def reject(self, reason: str) -> None:
         """Count a sample the transport could not decode (e.g. truncated CDR)."""

@@ -60,14 +60,19 @@ from mpcshare.safety.supervisor import SafetySupervisor
 from mpcshare.scenario import Scenario
 from mpcshare.schemes import scheme_names
 from mpcshare.sequencer import Sequencer
+from mpcshare.world.params import MAX_COORDINATE
 from mpcshare.world.scan import LaserScan
 
-__all__ = ["SCHEMES", "NodeStatus", "SharedControlNode"]
+__all__ = ["MAX_ODOM_SPEED", "SCHEMES", "NodeStatus", "SharedControlNode", "yaw_of_quaternion"]
 
 #: The shared-control schemes a node runs: every registered one (:mod:`mpcshare.schemes`).
 SCHEMES = tuple(scheme_names())
 
 _TAU = 2.0 * math.pi
+#: A scan may span one turn, and this much more for the rounding of its fields [rad].
+_SPAN_TOL = 1e-6
+#: Odometry faster than this multiple of the platform's limits is rejected [-].
+MAX_ODOM_SPEED = 10.0
 
 
 @dataclass(frozen=True)
@@ -109,8 +114,42 @@ class NodeStatus:
 def _finite(*xs: float) -> bool:
     try:
         return all(math.isfinite(float(x)) for x in xs)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         return False
+
+
+def yaw_of_quaternion(q: Sequence[float]) -> float | None:
+    """The yaw [rad] of a quaternion (x, y, z, w): its rotation about z, in (-pi, pi].
+
+    ``atan2(2 (w z + x y), w^2 + x^2 - y^2 - z^2)`` is the same for any positive multiple
+    of q, so an unnormalised quaternion reads as its unit one. None when q is no rotation:
+    a component not finite, or a norm below 1e-6 (a zeroed message) or beyond 1e6.
+    """
+    try:
+        x, y, z, w = (float(c) for c in q)
+    except (TypeError, ValueError, OverflowError):
+        return None
+    if not _finite(x, y, z, w):
+        return None
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if not 1e-6 <= n <= 1e6:
+        return None
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return math.atan2(2.0 * (w * z + x * y), w * w + x * x - y * y - z * z)
+
+
+def _planar_pose(position: Sequence[float],
+                 orientation: Sequence[float]) -> tuple[float, float, float] | str:
+    """(x, y, yaw) of a pose message's position and quaternion, or what is wrong with it.
+
+    ``"fields"``: a position without two numbers; ``"quaternion"``: no rotation.
+    """
+    try:
+        x, y = float(position[0]), float(position[1])
+    except (IndexError, KeyError, TypeError, ValueError, OverflowError):
+        return "fields"
+    yaw = yaw_of_quaternion(orientation)
+    return "quaternion" if yaw is None else (x, y, yaw)
 
 
 class SharedControlNode:
@@ -203,6 +242,7 @@ class SharedControlNode:
         #: Malformed messages rejected, by reason (e.g. ``scan_ranges``, ``joy_nan``).
         self.rejected: Counter[str] = Counter()
         self.k = 0
+        self._last_tick = -math.inf
         self.record: StepRecord | None = None
         self.output: ExecutionOutput | None = None
         self.status: NodeStatus | None = None
@@ -216,9 +256,13 @@ class SharedControlNode:
         """Take a scan in the laser's own frame (``pose`` is ignored), stamped ``scan.time``.
 
         ``time`` is in the clock of :attr:`t0`. Returns False (and counts it) if the
-        message is malformed: non-finite angles or stamp, a zero increment, or a number of
-        ranges that does not match ``(angle_max - angle_min) / angle_increment + 1``. A
-        negative increment (a laser mounted upside down) is turned into a positive one.
+        message is malformed: non-finite fields, a zero increment, ``range_min`` negative or
+        not below ``range_max``, a span beyond one turn (``scan_fields``); a number of
+        ranges that does not match ``(angle_max - angle_min) / angle_increment + 1``
+        (``scan_ranges``); more than ``max_beams`` beams (``scan_beams``); a stamp older than
+        the scan held (``scan_order``). A negative increment (a laser mounted upside down)
+        is turned into a positive one. Ranges are REP 117's: NaN, +inf and values outside
+        [range_min, range_max] are readings, for the supervisor and the layers to judge.
         """
         try:
             amin, amax = float(scan.angle_min), float(scan.angle_max)
@@ -226,12 +270,18 @@ class SharedControlNode:
             rmin, rmax = float(scan.range_min), float(scan.range_max)
             ranges = np.asarray(scan.ranges, dtype=float).ravel()
             stamp = float(scan.time)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             return self._reject("scan_fields")
-        if not _finite(amin, amax, inc, rmin, rmax, stamp) or inc == 0.0 or rmax <= rmin:
+        if not _finite(amin, amax, inc, rmin, rmax, stamp) or inc == 0.0 \
+                or not 0.0 <= rmin < rmax or abs(amax - amin) > _TAU + _SPAN_TOL:
             return self._reject("scan_fields")
-        if ranges.size != round((amax - amin) / inc) + 1:
+        beams = (amax - amin) / inc  # finite: |span| <= 2 pi, |inc| > 0 ... or overflowed
+        if not math.isfinite(beams) or ranges.size != round(beams) + 1:
             return self._reject("scan_ranges")
+        if ranges.size > self.params.max_beams:
+            return self._reject("scan_beams")
+        if self._scan is not None and stamp - self.t0 < self._scan.time:
+            return self._reject("scan_order")
         if inc < 0.0:
             amin, amax, inc, ranges = amax, amin, -inc, ranges[::-1].copy()
         angles = amin + inc * np.arange(ranges.size)  # as the simulated laser's
@@ -251,68 +301,81 @@ class SharedControlNode:
         """Take a joystick sample: ``axes`` as in ``sensor_msgs/Joy``, stamped ``stamp``.
 
         The configured axes are read, deadzoned and scaled. A message without them is
-        rejected; NaN or infinite axes are counted and handed to the supervisor (zero,
-        latch until neutral).
+        rejected (``joy_axes``), and so is one older than the sample held (``joy_order``: a
+        late centred sample must not undo a newer deflection, nor a late deflection a newer
+        centring). A faulty sample (a NaN or infinite axis, ``joy_nan``; a deflection beyond
+        full, ``joy_range``; a stamp that is not finite, ``joy_stamp``) is counted and
+        handed to the supervisor, which zeroes it and latches until neutral. Returns whether
+        the sample is a usable reading.
         """
         p = self.params
         try:
             a_v = float(axes[p.joy_linear_axis])
             a_w = float(axes[p.joy_angular_axis])
             stamp = float(stamp)
-        except (IndexError, TypeError, ValueError):
+        except (IndexError, KeyError, TypeError, ValueError, OverflowError):
             return self._reject("joy_axes")
-        if not _finite(a_v, a_w):
-            self._reject("joy_nan")
         inp = HumanInput(stamp - self.t0, self._axis(a_v, p.joy_linear_scale),
                          self._axis(a_w, p.joy_angular_scale), _finite(stamp))
-        self._take(inp)
-        return _finite(a_v, a_w)
+        return self._take(inp, "joy", _finite(a_v, a_w))
 
-    def _take(self, inp: HumanInput) -> None:
+    def _take(self, inp: HumanInput, kind: str, finite: bool) -> bool:
         """Hold the latest sample, and the first faulty one since the last tick.
 
         A sample the supervisor would fault on its own (a non-finite or out-of-range axis,
         invalid) is what the next tick checks even if a good one followed it: a device
-        fault between two ticks must latch, not be overwritten unseen.
+        fault between two ticks must latch, not be overwritten unseen. Returns whether it
+        is a usable reading; a faulty one is counted (``KIND_nan``, ``KIND_range``,
+        ``KIND_stamp``), an older one than the sample held rejected (``KIND_order``).
         """
+        if self._joy is not None and inp.t < self._joy.t:
+            return self._reject(f"{kind}_order")
+        good = bool(inp.valid and finite and abs(inp.v_axis) <= 1.0
+                    and abs(inp.omega_axis) <= 1.0)
+        if not good:
+            reason = "stamp" if not inp.valid else "nan" if not finite else "range"
+            self._reject(f"{kind}_{reason}")
+            if self._joy_fault is None:
+                self._joy_fault = inp
         self._joy = inp
-        if self._joy_fault is None and not (
-                inp.valid and _finite(inp.v_axis, inp.omega_axis)
-                and abs(inp.v_axis) <= 1.0 and abs(inp.omega_axis) <= 1.0):
-            self._joy_fault = inp
+        return good
 
     def on_cmd(self, v: float, omega: float, stamp: float) -> bool:
         """Take the human's command as a twist ([m/s], [rad/s]) instead of a joystick.
 
         Read as the deflection ``(v / v_max, omega / omega_max)``: beyond the platform's
-        limits it is out of range, and the supervisor latches it.
+        limits it is out of range, and the supervisor latches it. Faults are counted as
+        :meth:`on_joy`'s (``cmd_nan``, ``cmd_range``, ``cmd_stamp``, ``cmd_order``).
         """
         pl = self.scenario.platform
         try:
             v, omega, stamp = float(v), float(omega), float(stamp)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             return self._reject("cmd_fields")
-        ok = _finite(v, omega)
-        if not ok:
-            self._reject("cmd_nan")
-        self._take(HumanInput(stamp - self.t0, v / pl.v_max, omega / pl.omega_max,
-                              _finite(stamp)))
-        return ok
+        return self._take(HumanInput(stamp - self.t0, v / pl.v_max, omega / pl.omega_max,
+                                     _finite(stamp)), "cmd", _finite(v, omega))
 
     def on_odom(self, pose: Sequence[float], twist: Sequence[float], stamp: float) -> bool:
         """Take the odometry: ``pose`` (x, y, yaw) [m, m, rad], ``twist`` (v, omega).
 
         The yaw is unwrapped against the previous sample (the loop's heading is continuous).
-        Samples must come in time order; an older one, or a non-finite one, is rejected.
+        Samples must come in time order; an older one (``odom_order``), a non-finite one
+        (``odom_nan``) or one beyond :data:`~mpcshare.world.params.MAX_COORDINATE` in x or y,
+        or a twist beyond :data:`MAX_ODOM_SPEED` times the platform's limits
+        (``odom_range``), is rejected.
         """
         try:
             x, y, yaw = (float(c) for c in pose)
             v, w = (float(c) for c in twist)
             t = float(stamp) - self.t0
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             return self._reject("odom_fields")
         if not _finite(x, y, yaw, v, w, t):
             return self._reject("odom_nan")
+        pl = self.scenario.platform
+        if max(abs(x), abs(y)) > MAX_COORDINATE or abs(yaw) > MAX_COORDINATE \
+                or abs(v) > MAX_ODOM_SPEED * pl.v_max or abs(w) > MAX_ODOM_SPEED * pl.omega_max:
+            return self._reject("odom_range")
         if self._odom_t and t < self._odom_t[-1]:
             return self._reject("odom_order")
         if self._odom:
@@ -325,16 +388,41 @@ class SharedControlNode:
             del self._odom_t[0], self._odom[0]
         return True
 
+    def on_odometry(self, position: Sequence[float], orientation: Sequence[float],
+                    twist: Sequence[float], stamp: float) -> bool:
+        """Take a ``nav_msgs/Odometry``: position (x, y[, z]) [m], orientation (x, y, z, w).
+
+        The yaw is the quaternion's (:func:`yaw_of_quaternion`); a quaternion that is no
+        rotation (norm 0, not finite) is rejected (``odom_quaternion``). Then as
+        :meth:`on_odom`.
+        """
+        pose = _planar_pose(position, orientation)
+        if isinstance(pose, str):
+            return self._reject(f"odom_{pose}")
+        return self.on_odom(pose, twist, stamp)
+
     def on_goal(self, goal: Sequence[float]) -> bool:
         """Set the ANM's destination (x, y, theta) [m, m, rad] in the odometry's frame."""
         try:
             g = np.asarray([float(c) for c in goal], dtype=float).reshape(3)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             return self._reject("goal_fields")
         if not np.all(np.isfinite(g)):
             return self._reject("goal_nan")
+        if np.max(np.abs(g)) > MAX_COORDINATE:
+            return self._reject("goal_range")
         self.goal = g
         return True
+
+    def on_goal_pose(self, position: Sequence[float], orientation: Sequence[float]) -> bool:
+        """Set the destination from a pose: position (x, y[, z]) [m], orientation (x, y, z, w).
+
+        A quaternion that is no rotation is rejected (``goal_quaternion``).
+        """
+        pose = _planar_pose(position, orientation)
+        if isinstance(pose, str):
+            return self._reject(f"goal_{pose}")
+        return self.on_goal(pose)
 
     # -- the pieces of a tick ----------------------------------------------------------------
     def _pose_at(self, t: float) -> tuple[float, float, float]:
@@ -366,6 +454,41 @@ class SharedControlNode:
             self._scan_placed = replace(self._scan, pose=pose)
         return self._scan_placed
 
+    def _clock(self, t: float) -> str:
+        """Check a tick's time and drop what its clock cannot have stamped; a fault or "".
+
+        A time that is not finite is ``clock_invalid`` (counted ``tick_clock``). A time
+        before the previous tick's is ``clock_backwards`` (counted ``tick_order``): the
+        clock was reset (a bag played again, a simulator restarted), so every sample held
+        is from the old run and every layer restarts as at switch-on (:meth:`reset`'s
+        state, the counts kept). Samples stamped more than ``clock_tolerance`` after ``t``
+        are dropped and counted (``scan_future``, ``joy_future``, ``odom_future``).
+        """
+        if not math.isfinite(t):
+            self._reject("tick_clock")
+            return "clock_invalid"
+        if t < self._last_tick:
+            self._reject("tick_order")
+            rejected, k = self.rejected, self.k
+            self.reset()
+            self.rejected, self.k = rejected, k
+            self._last_tick = t
+            return "clock_backwards"
+        self._last_tick = t
+        ahead = t + self.params.clock_tolerance
+        while self._odom_t and self._odom_t[-1] > ahead:
+            self._reject("odom_future")
+            del self._odom_t[-1], self._odom[-1]
+        if self._scan is not None and self._scan.time > ahead:
+            self._reject("scan_future")
+            self._scan, self._scan_placed = None, None
+        if self._joy is not None and self._joy.t > ahead:
+            self._reject("joy_future")
+            self._joy = None
+        if self._joy_fault is not None and self._joy_fault.t > ahead:
+            self._joy_fault = None
+        return ""
+
     def _stop(self, t: float, fault: str) -> tuple[float, float]:
         self.record, self.output = None, None
         self.status = NodeStatus(t, 0.0, 0.0, math.nan, "", math.nan, math.nan, fault, False,
@@ -381,7 +504,13 @@ class SharedControlNode:
         :attr:`output` (the execution layer's prediction of the period) and :attr:`status`
         tell the rest.
         """
-        t = float(now) - self.t0
+        try:
+            t = float(now) - self.t0
+        except (TypeError, ValueError, OverflowError):
+            t = math.nan
+        clock = self._clock(t)
+        if clock:
+            return self._stop(t, clock)
         if not self._odom:
             return self._stop(t, "odom_missing")
         if t - self._odom_t[-1] > self.params.odom_timeout + 1e-9:

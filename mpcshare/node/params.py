@@ -33,6 +33,15 @@ class NodeParams:
         Odometry older than this at a tick [s] stops the platform (a zero command).
     odom_history : int
         Odometry samples kept to place a scan at the pose of its own time stamp [-].
+    clock_tolerance : float
+        A held scan, stick sample or odometry stamped more than this after a tick's time
+        [s] is a clock fault: dropped at that tick and counted (``scan_future``,
+        ``joy_future``, ``odom_future``), so that one message from a clock that jumped ahead
+        cannot lock out the valid ones after it. Nearer future stamps are the supervisor's
+        (``scan_invalid``, ``joystick_invalid``: a brake, and the sample kept).
+    max_beams : int
+        A scan with more beams than this is rejected (``scan_beams``) [-]: planar lasers
+        give a few thousand; millions would stall every tick.
     """
 
     joy_linear_axis: int = 1
@@ -45,6 +54,8 @@ class NodeParams:
     laser_yaw: float | None = None
     odom_timeout: float = 0.5
     odom_history: int = 64
+    clock_tolerance: float = 1.0
+    max_beams: int = 65536
 
     def __post_init__(self) -> None:
         for name in ("joy_linear_axis", "joy_angular_axis"):
@@ -54,5 +65,9 @@ class NodeParams:
             raise ValueError(f"joy_deadzone: must be in [0, 1), got {self.joy_deadzone}")
         if not float(self.odom_timeout) > 0.0:
             raise ValueError(f"odom_timeout: must be > 0 s, got {self.odom_timeout}")
+        if not float(self.clock_tolerance) > 0.0:
+            raise ValueError(f"clock_tolerance: must be > 0 s, got {self.clock_tolerance}")
+        if int(self.max_beams) < 1:
+            raise ValueError(f"max_beams: must be >= 1, got {self.max_beams}")
         if int(self.odom_history) < 2:
             raise ValueError(f"odom_history: must be >= 2, got {self.odom_history}")
