@@ -45,7 +45,7 @@ os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
 from _toml import to_toml, toml_value, value_paths  # noqa: E402  (tests/_toml.py)
 
-from mpcshare.cli import build_parser, main  # noqa: E402
+from mpcshare.cli import COMMANDS, build_parser, main  # noqa: E402
 from mpcshare.scenario import builtin_scenarios, override_keys  # noqa: E402
 
 MIN_CASES = 2000
@@ -76,6 +76,42 @@ MAP_SCENARIO = SHORT_SCENARIO + '\n[[obstacles]]\nid = "M"\ntype = "map"\nyaml =
 
 
 # -- the verbs ---------------------------------------------------------------------------------
+
+def _subparsers(parser) -> dict:
+    """A parser's subcommands (name -> parser); {} if it has none."""
+    for a in parser._actions:
+        if a.__class__.__name__ == "_SubParsersAction":
+            return dict(a.choices)
+    return {}
+
+
+def subcommand_path(argv: tuple[str, ...] | list[str]) -> tuple[str, ...]:
+    """The subcommands that ``mpcshare ARGV`` calls: ``("sweep",)``, ``("ros", "node")``."""
+    path: list[str] = []
+    p = build_parser()
+    for a in argv:
+        sub = _subparsers(p)
+        if a not in sub:
+            break
+        path.append(a)
+        p = sub[a]
+    return tuple(path)
+
+
+def parser_verbs() -> set[tuple[str, ...]]:
+    """Every subcommand of the command line, nested ones by their path (``ros node``)."""
+    out: set[tuple[str, ...]] = set()
+
+    def walk(p, path: tuple[str, ...]) -> None:
+        sub = _subparsers(p)
+        if not sub and path:
+            out.add(path)
+        for name, q in sub.items():
+            walk(q, (*path, name))
+
+    walk(build_parser(), ())
+    return out
+
 
 @dataclass(frozen=True)
 class Verb:
@@ -115,6 +151,11 @@ class Verb:
     def command(self) -> str:
         return self.argv[0]
 
+    @property
+    def path(self) -> tuple[str, ...]:
+        """The subcommand it calls: ``("run",)``, ``("ros", "node")``."""
+        return subcommand_path(self.argv)
+
 
 VERBS: tuple[Verb, ...] = (
     Verb("scenarios", ("scenarios",)),
@@ -152,6 +193,17 @@ VERBS: tuple[Verb, ...] = (
          writes={"--json": "file"}, quick=False),
     Verb("figures", ("figures", "--quick", "--only", "fig6", "--out", "{out}"),
          writes={"--out": "folder"}, quick=False),
+    # A valid call draws scenes (about 0.3 s of CPU each, and --count is the user's).
+    Verb("generate", ("generate", "field", "--out", "{out}"), writes={"--out": "folder"},
+         quick=False),
+    # Without ROS 1 (the test venv) every call ends at rospy's import, after the checks that
+    # come before it; with ROS 1 a valid call would run until shutdown.
+    Verb("ros node", ("ros", "node", "scenario.toml"), reads=("scenario.toml",), quick=False),
+    Verb("ros sim", ("ros", "sim", "scenario.toml", "--out", "{out}"),
+         reads=("scenario.toml",), toml="scenario.toml", writes={"--out": "folder"},
+         quick=False),
+    Verb("ros latency", ("ros", "latency", "--json", "{out}"), writes={"--json": "file"},
+         quick=False),
 )
 VERB = {v.name: v for v in VERBS}
 
@@ -431,10 +483,10 @@ def test_set_values(workspace, key, value):
 
 # -- 3. argument values, from each verb's parser --------------------------------------------
 
-def _options(command: str) -> list[str]:
-    parser = build_parser()
-    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
-    p = sub.choices[command]
+def _options(path: tuple[str, ...]) -> list[str]:
+    p = build_parser()
+    for name in path:
+        p = _subparsers(p)[name]
     return [a.option_strings[-1] for a in p._actions
             if a.option_strings and a.nargs != 0 and a.dest != "help"]
 
@@ -461,7 +513,7 @@ FAIL_FIRST_TARGETS = ["", "\x00", "out\x00.json", "x" * 5000]
 @given(data=st.data())
 def test_argument_values(workspace, name, data):
     verb = VERB[name]
-    options = _options(verb.command)
+    options = _options(verb.path)
     if not options:
         options = ["--keys"]
     case = new_case(workspace, verb)
@@ -632,6 +684,23 @@ def test_write_targets_read_only_and_full(workspace, tiny_disks, name, opt, kind
     assert r.rc == 2, (argv, r.out, r.err)
     files = sorted(str(p.relative_to(root)) for p in root.rglob("*") if not p.is_dir())
     assert files == ([] if disk == "read-only" else ["filler"]), "partial output left"
+
+
+# -- the table is the parser's ------------------------------------------------------------------
+
+def test_every_verb_of_the_command_line_has_a_row_in_the_harness():
+    """A verb added to ``mpcshare.cli.COMMANDS`` (or below one, as ``ros node``) without a
+    row in :data:`VERBS` fails here, by name: the harness fuzzes only what its table lists.
+    (Break: drop the ``generate`` row, or add a command to COMMANDS.)"""
+    missing = sorted(" ".join(p) for p in parser_verbs() - {v.path for v in VERBS})
+    assert not missing, f"verbs without a row in VERBS (tests/hostile/test_harness.py): {missing}"
+    assert {p[0] for p in parser_verbs()} == set(COMMANDS)
+
+
+def test_every_row_calls_a_verb_of_the_parser():
+    """No row calls a verb that is gone (its cases would only test argparse's refusal)."""
+    stale = [v.name for v in VERBS if v.path not in parser_verbs()]
+    assert not stale, stale
 
 
 # -- the count ---------------------------------------------------------------------------------
