@@ -21,7 +21,12 @@ from mpcshare.sweep import (
     run_sweep_on_pool,
     toml_value,
 )
-from mpcshare.sweep.store import check_csv_target
+from mpcshare.sweep.store import (
+    CLAIM_RENEW_S,
+    DEFAULT_CLAIM_TIMEOUT_S,
+    MIN_CLAIM_TIMEOUT_S,
+    check_csv_target,
+)
 from mpcshare.targets import check_file
 
 
@@ -42,7 +47,36 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     sp.add_argument("--csv", default=None,
                     help="export to this CSV after the sweep, or the export's target "
                          "(default: none; an export without it prints to stdout)")
+    sp.add_argument("--claim-timeout", default=None, metavar="DURATION",
+                    help="lease of a claim: a trial that another sweep on the store holds and "
+                         "has not renewed for this long (it died, on another host) is taken "
+                         "over; seconds, or with a unit: 90s, 10min, 1h (default "
+                         f"{DEFAULT_CLAIM_TIMEOUT_S:g} s, at least {MIN_CLAIM_TIMEOUT_S:g} s; "
+                         f"a live sweep renews its claims every {CLAIM_RENEW_S:g} s)")
     return sp
+
+
+_UNITS = {"": 1.0, "s": 1.0, "min": 60.0, "h": 3600.0}
+
+
+def claim_timeout(text: str | None) -> float:
+    """``--claim-timeout`` in [s]: a number of seconds, or one with a unit (s, min, h)."""
+    if text is None:
+        return DEFAULT_CLAIM_TIMEOUT_S
+    t = text.strip().lower()
+    num = t.rstrip("minhs").strip()
+    unit = t[len(t.rstrip("minhs")):].strip()
+    try:
+        value = float(num) * _UNITS[unit]
+    except (KeyError, ValueError):
+        raise InputError("argument", "--claim-timeout",
+                         f"expected seconds or a duration such as 90s, 10min, 1h; got {text!r}"
+                         ) from None
+    if not MIN_CLAIM_TIMEOUT_S <= value <= 7 * 86400:
+        raise InputError("argument", "--claim-timeout",
+                         f"must be between {MIN_CLAIM_TIMEOUT_S:g} s (3 renewals) and 7 days, "
+                         f"got {text!r}")
+    return value
 
 
 _EXPORT_USAGE = "usage: mpcshare sweep export FILE.sqlite [SPEC.toml] [--csv OUT.csv]"
@@ -118,6 +152,7 @@ def handle(args: argparse.Namespace) -> int:
     if args.dask is not None and args.dask != "local" and ":" not in args.dask:
         raise InputError("argument", "--dask",
                          f"expected local or tcp://HOST:PORT, got {args.dask!r}")
+    lease = claim_timeout(args.claim_timeout)
     sweep = load_spec(args.spec)
     if args.csv is not None:  # before the sweep, not after it
         check_csv_target(args.csv)
@@ -127,9 +162,10 @@ def handle(args: argparse.Namespace) -> int:
             print(f"sweep {args.spec}: {sweep.n_trials()} trials on {where} -> {args.store}",
                   file=sys.stderr, flush=True)
             if ex is None and slots > 1:
-                report = run_sweep_on_pool(sweep, store, slots)
+                report = run_sweep_on_pool(sweep, store, slots, claim_timeout_s=lease)
             else:
-                report = run_sweep(sweep, store, ex, max_in_flight=default_window(slots))
+                report = run_sweep(sweep, store, ex, max_in_flight=default_window(slots),
+                                   claim_timeout_s=lease)
         if args.csv is not None:
             store.export_csv(args.csv, sweep.spec_hash)
     _print_report(report, args)

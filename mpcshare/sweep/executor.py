@@ -27,7 +27,15 @@ from typing import Any
 from mpcshare.errors import InputError
 from mpcshare.runspec import RunSpec
 from mpcshare.sweep.spec import Sweep, Trial
-from mpcshare.sweep.store import Provenance, Store, claim_owner, provenance, utc_now
+from mpcshare.sweep.store import (
+    DEFAULT_CLAIM_TIMEOUT_S,
+    Holder,
+    Provenance,
+    Store,
+    claim_owner,
+    provenance,
+    utc_now,
+)
 from mpcshare.sweep.trialfn import TrialFn, resolve_trial_fn, trial_fn_name
 
 #: Seconds between looks at trials another sweep on the same store holds.
@@ -307,6 +315,8 @@ def run_sweep(
     progress: bool | None = None,
     only: Collection[str] | None = None,
     exclude: Collection[str] = (),
+    claim_timeout_s: float = DEFAULT_CLAIM_TIMEOUT_S,
+    notify: Callable[[str], None] | None = None,
 ) -> SweepReport:
     """Run a sweep's unfinished trials and commit each result as it returns.
 
@@ -331,6 +341,14 @@ def run_sweep(
     only, exclude : collections of str, optional
         Run only the unfinished trials with these keys / not those (neither counts as
         skipped).
+    claim_timeout_s : float
+        The lease of a claim [s]: a trial another sweep claimed and has not renewed for
+        this long (it died, on another host) is taken over. This sweep renews its own
+        claims every :data:`~mpcshare.sweep.store.CLAIM_RENEW_S` while it runs.
+    notify : callable, optional
+        ``notify(line)`` is told, in one line, whenever this sweep starts waiting for
+        trials that other sweeps hold (which sweep, how many, and when its lease expires);
+        default: printed on stderr.
 
     Returns
     -------
@@ -349,20 +367,25 @@ def run_sweep(
             and (only is None or t.key in only)]
     report = SweepReport(total=len(trials), skipped=skipped)
     run = _SweepRun(sweep, store, report, {t.key: t for t in todo}, prov, claim_owner(),
-                    utc_now(), _progress_bar(len(todo), progress))
+                    utc_now(), _progress_bar(len(todo), progress),
+                    claim_timeout_s=claim_timeout_s)
+    say = notify if notify is not None else _print_stderr
+    told: tuple[str, ...] = ()
     try:
-        batch = todo
-        while batch:
-            run.busy.clear()
-            if executor is None:
-                for t in run.claimed(batch):
-                    run.commit(execute_trial(fn, t.key, t.run_spec()))
-            else:
-                _run_on(executor, fn, run.claimed(batch), run.commit,
-                        max_in_flight or len(todo) or 1)
-            batch = list(run.busy)
-            if batch:  # held by another sweep: wait for it to finish them (or to die)
-                time.sleep(CLAIM_POLL_S)
+        with store.renewing(run.owner):
+            batch = todo
+            while batch:
+                run.busy.clear()
+                if executor is None:
+                    for t in run.claimed(batch):
+                        run.commit(execute_trial(fn, t.key, t.run_spec()))
+                else:
+                    _run_on(executor, fn, run.claimed(batch), run.commit,
+                            max_in_flight or len(todo) or 1)
+                batch = list(run.busy)
+                if batch:  # held by another sweep: wait for it to finish them (or to die)
+                    told = _tell_waiting(store, batch, claim_timeout_s, told, say)
+                    _poll()
     except _Broken as e:
         # A worker died (a crash in native code, the OOM killer): which trial killed it is
         # unknown, so nothing is recorded for the trials in flight; a rerun resumes.
@@ -375,6 +398,47 @@ def run_sweep(
         report.not_run = len(todo) - report.run - report.elsewhere
         report.wall_time_s = time.perf_counter() - t0
     return report
+
+
+def _poll() -> None:
+    """Wait one poll period for trials another sweep holds."""
+    time.sleep(CLAIM_POLL_S)
+
+
+def _print_stderr(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
+def _duration(s: float) -> str:
+    s = max(0.0, s)
+    if s < 120:
+        return f"{s:.0f} s"
+    if s < 7200:
+        return f"{s / 60:.0f} min"
+    return f"{s / 3600:.1f} h"
+
+
+def _tell_waiting(store: Store, batch: Sequence[Trial], timeout_s: float,
+                  told: tuple[str, ...], say: Callable[[str], None]) -> tuple[str, ...]:
+    """Say :func:`waiting_line` when the sweeps holding ``batch`` are not those last told."""
+    holders = store.holders([t.key for t in batch], timeout_s)
+    owners = tuple(h.owner for h in holders)
+    if owners != told:
+        say(waiting_line(len(batch), holders, timeout_s))
+    return owners
+
+
+def waiting_line(n: int, holders: Sequence[Holder], timeout_s: float) -> str:
+    """The line a sweep says when it starts waiting for ``n`` trials other sweeps hold."""
+    what = f"{n} trial{'s' if n != 1 else ''}"
+    if not holders:  # released between the claim and this look: the next round takes them
+        return f"sweep: waiting for {what} another sweep held a moment ago"
+    h = holders[0]
+    others = f" (and {len(holders) - 1} other sweep{'s' if len(holders) > 2 else ''})" \
+        if len(holders) > 1 else ""
+    return (f"sweep: waiting for {what} held by the live sweep {h.owner}{others}: its lease "
+            f"expires in {_duration(h.expires_in_s)} unless it renews it (claim timeout "
+            f"{_duration(timeout_s)}); then this sweep takes them over")
 
 
 def _trial_function(sweep: Sweep, trial_fn: TrialFn | None) -> tuple[Sweep, TrialFn]:
@@ -401,6 +465,7 @@ class _SweepRun:
     since: str
     bar: Any
     busy: list[Trial] = field(default_factory=list)
+    claim_timeout_s: float = DEFAULT_CLAIM_TIMEOUT_S
 
     def commit(self, res: TrialResult) -> None:
         """Record one result, count it, and move the bar."""
@@ -423,7 +488,7 @@ class _SweepRun:
         for later (:attr:`busy`), one finished elsewhere is counted.
         """
         for t in trials:
-            state = self.store.claim(t.key, self.owner, self.since)
+            state = self.store.claim(t.key, self.owner, self.since, self.claim_timeout_s)
             if state == "mine":
                 yield t
             elif state == "done":
@@ -495,6 +560,8 @@ def run_sweep_on_pool(
     *,
     trial_fn: TrialFn | None = None,
     progress: bool | None = None,
+    claim_timeout_s: float = DEFAULT_CLAIM_TIMEOUT_S,
+    notify: Callable[[str], None] | None = None,
 ) -> SweepReport:
     """:func:`run_sweep` on a local process pool that outlives a trial that kills its worker.
 
@@ -506,7 +573,7 @@ def run_sweep_on_pool(
 
     Parameters
     ----------
-    sweep, store, trial_fn, progress
+    sweep, store, trial_fn, progress, claim_timeout_s, notify
         As for :func:`run_sweep`.
     workers : int, optional
         Processes of the pool (default ``os.cpu_count()``).
@@ -529,7 +596,7 @@ def run_sweep_on_pool(
         with process_pool(workers, preload) as (ex, slots):
             rep = run_sweep(sweep, store, ex, trial_fn=trial_fn,
                             max_in_flight=default_window(slots), progress=progress,
-                            exclude=crashed)
+                            exclude=crashed, claim_timeout_s=claim_timeout_s, notify=notify)
         if total is None:
             total = SweepReport(total=rep.total, skipped=rep.skipped)
         add(rep)
@@ -540,7 +607,8 @@ def run_sweep_on_pool(
         while suspects:
             with process_pool(1, preload) as (ex, _):
                 one = run_sweep(sweep, store, ex, trial_fn=trial_fn, max_in_flight=1,
-                                progress=False, only={t.key for t in suspects})
+                                progress=False, only={t.key for t in suspects},
+                                claim_timeout_s=claim_timeout_s, notify=notify)
             add(one)
             if one.broken is None:
                 break

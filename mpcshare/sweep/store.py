@@ -17,8 +17,11 @@ Tables
     Which trial keys each spec contains (a trial can belong to several specs: it is run once).
 ``claims``
     The trials a running sweep has taken (``trial_key``, ``owner`` as host:pid:token,
-    ``claimed``): two sweeps on one store run each trial once. A claim whose process is
-    gone (same host) is stale and taken over.
+    ``claimed``: when it was taken or last renewed, UTC ISO 8601): two sweeps on one store
+    run each trial once. A live sweep renews its claims every :data:`CLAIM_RENEW_S`; a claim
+    is taken over when its process is gone (same host, seen at once) or when it has not
+    been renewed for the claim timeout (a lease: a sweep on another host that died, whose
+    process cannot be seen from here).
 
 The database is in WAL mode; every write is one transaction, so a killed sweep leaves only
 whole rows. Columns are added inside the write transaction after reading the table anew, so
@@ -39,7 +42,8 @@ import socket
 import sqlite3
 import subprocess
 import sys
-from collections.abc import Iterator, Sequence
+import threading
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -51,6 +55,12 @@ from mpcshare.sweep.spec import Sweep, Trial, canonical_json
 from mpcshare.targets import check_file
 
 SCHEMA_VERSION = "1"
+
+#: A claim not renewed for this long is taken over by another sweep [s] (``--claim-timeout``).
+DEFAULT_CLAIM_TIMEOUT_S = 300.0
+#: How often a live sweep renews its claims [s]; a claim timeout is at least 3 times this.
+CLAIM_RENEW_S = 10.0
+MIN_CLAIM_TIMEOUT_S = 3 * CLAIM_RENEW_S
 
 #: Columns of a trial row before the parameters and the summary.
 TRIAL_COLUMNS: tuple[tuple[str, str], ...] = (
@@ -226,11 +236,15 @@ def _db_message(e: sqlite3.Error) -> str:
 
 
 def _owner_alive(owner: str) -> bool:
-    """Whether the sweep that holds a claim (``host:pid:token``) may still be running."""
+    """Whether the sweep that holds a claim (``host:pid:token``) may still be running.
+
+    On this host, whether its process exists; a sweep on another host cannot be seen from
+    here (True): its lease decides (:meth:`Store.claim`).
+    """
     host, _, rest = owner.partition(":")
     pid_text = rest.partition(":")[0]
     if host != socket.gethostname() or not pid_text.isdigit():
-        return True  # another machine's sweep: cannot tell, so it is not taken
+        return True
     pid = int(pid_text)
     if pid == os.getpid():
         return False  # this process: a claim left by an earlier sweep here
@@ -241,6 +255,47 @@ def _owner_alive(owner: str) -> bool:
     except PermissionError:
         return True
     return True
+
+
+def _utc_clock() -> datetime:
+    return datetime.now(UTC)
+
+
+def _stamp(t: datetime) -> str:
+    return t.isoformat(timespec="milliseconds")
+
+
+def lease_left(claimed: str | None, now: datetime, timeout_s: float) -> float:
+    """Seconds until a claim renewed at ``claimed`` (ISO 8601) expires; <= 0 once expired.
+
+    A stamp that cannot be read (not ISO 8601, no time zone) has expired: a claim that says
+    nothing about when it was renewed holds nothing.
+    """
+    try:
+        t = datetime.fromisoformat(str(claimed))
+        return float(timeout_s - (now - t).total_seconds())
+    except (TypeError, ValueError, OverflowError):
+        return -math.inf
+
+
+@dataclass(frozen=True)
+class Holder:
+    """Another sweep that holds trials this one waits for.
+
+    Attributes
+    ----------
+    owner : str
+        ``host:pid:token`` of the sweep.
+    trials : int
+        How many of the trials asked about it holds.
+    expires_in_s : float
+        Seconds until the lease of its most recently renewed claim expires, unless it
+        renews it again [s].
+    """
+
+    owner: str
+    trials: int
+    expires_in_s: float
 
 
 def claim_owner() -> str:
@@ -266,6 +321,9 @@ class Store:
     create : bool
         Create the file and its tables if missing; if False, a missing file is an
         :class:`InputError`.
+    clock : callable, optional
+        ``clock() -> datetime`` (time zone aware): the time that stamps and ages claims;
+        default: UTC now. Tests pass a clock they move by hand.
 
     Notes
     -----
@@ -273,9 +331,11 @@ class Store:
     context manager, or call :meth:`close`.
     """
 
-    def __init__(self, path: str | Path, create: bool = True) -> None:
+    def __init__(self, path: str | Path, create: bool = True,
+                 clock: Callable[[], datetime] | None = None) -> None:
         self.path = Path(path)
         self.readonly = not create
+        self.clock = clock or _utc_clock
         where = str(path)
         if not create and not self.path.is_file():
             raise InputError(where, "(store)", "no such sweep store")
@@ -414,22 +474,80 @@ class Store:
                              "kept (run again to resume)") from None
 
     # -- claims -------------------------------------------------------------------------
-    def claim(self, key: str, owner: str, since: str) -> str:
+    def claim(self, key: str, owner: str, since: str,
+              timeout_s: float = DEFAULT_CLAIM_TIMEOUT_S) -> str:
         """Take a trial for ``owner``: ``"mine"``, ``"done"`` (a row says so) or ``"busy"``.
 
         ``done`` is an ``ok`` row, or a ``failed`` one finished after ``since`` (another
-        sweep ran it meanwhile: it is not run twice). ``busy``: another live sweep holds it.
+        sweep ran it meanwhile: it is not run twice). ``busy``: another sweep holds it, its
+        process may be alive and its claim was renewed less than ``timeout_s`` [s] ago (by
+        :attr:`clock`). A claim of a process gone from this host, or of any sweep whose lease
+        has expired (a sweep that died on another host), is taken over.
         """
+        now = self.clock()
         with self.transaction() as c:
             row = c.execute("SELECT status, finished FROM trials WHERE trial_key = ?",
                             (key,)).fetchone()
             if row is not None and (row[0] == "ok" or (row[1] or "") > since):
                 return "done"
-            held = c.execute("SELECT owner FROM claims WHERE trial_key = ?", (key,)).fetchone()
-            if held is not None and held[0] != owner and _owner_alive(held[0]):
+            held = c.execute("SELECT owner, claimed FROM claims WHERE trial_key = ?",
+                             (key,)).fetchone()
+            if held is not None and held[0] != owner and _owner_alive(held[0]) \
+                    and lease_left(held[1], now, timeout_s) > 0.0:
                 return "busy"
-            c.execute("INSERT OR REPLACE INTO claims VALUES (?, ?, ?)", (key, owner, utc_now()))
+            c.execute("INSERT OR REPLACE INTO claims VALUES (?, ?, ?)", (key, owner, _stamp(now)))
         return "mine"
+
+    def renew(self, owner: str) -> int:
+        """Stamp every claim of ``owner`` with :attr:`clock`'s now; returns how many."""
+        with self.transaction() as c:
+            cur = c.execute("UPDATE claims SET claimed = ? WHERE owner = ?",
+                            (_stamp(self.clock()), owner))
+            return int(cur.rowcount)
+
+    def holders(self, keys: Sequence[str],
+                timeout_s: float = DEFAULT_CLAIM_TIMEOUT_S) -> list[Holder]:
+        """Who holds these trials' claims, by owner, in order of expiry (for a waiting sweep)."""
+        now = self.clock()
+        rows = self.conn.execute("SELECT trial_key, owner, claimed FROM claims").fetchall()
+        wanted = set(keys)
+        by: dict[str, list[float]] = {}
+        for key, owner, claimed in rows:
+            if key in wanted:
+                by.setdefault(owner, []).append(lease_left(claimed, now, timeout_s))
+        out = [Holder(o, len(left), max(left)) for o, left in by.items()]
+        return sorted(out, key=lambda h: (h.expires_in_s, h.owner))
+
+    @contextlib.contextmanager
+    def renewing(self, owner: str, every_s: float = CLAIM_RENEW_S) -> Iterator[None]:
+        """Renew ``owner``'s claims every ``every_s`` [s] in a thread while the block runs.
+
+        The thread has its own connection (an SQLite connection belongs to the thread that
+        opened it); a renewal that fails (the store locked for long, the disk gone) is
+        tried again at the next period: the sweep's own writes report such a store.
+        """
+        stop = threading.Event()
+
+        def loop() -> None:
+            try:
+                conn = sqlite3.connect(self.path, isolation_level=None, timeout=60.0)
+            except sqlite3.Error:
+                return
+            try:
+                while not stop.wait(every_s):
+                    with contextlib.suppress(sqlite3.Error):
+                        conn.execute("UPDATE claims SET claimed = ? WHERE owner = ?",
+                                     (_stamp(self.clock()), owner))
+            finally:
+                conn.close()
+
+        th = threading.Thread(target=loop, name="sweep-claims", daemon=True)
+        th.start()
+        try:
+            yield
+        finally:
+            stop.set()
+            th.join(timeout=60.0)
 
     def release(self, owner: str, keys: Sequence[str] | None = None) -> None:
         """Drop ``owner``'s claims (all, or on these keys)."""
