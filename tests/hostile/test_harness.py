@@ -43,6 +43,7 @@ from hypothesis import strategies as st
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
+from _corrupt import corrupted  # noqa: E402  (tests/_corrupt.py)
 from _toml import to_toml, toml_value, value_paths  # noqa: E402  (tests/_toml.py)
 
 from mpcshare.cli import COMMANDS, build_parser, main  # noqa: E402
@@ -385,37 +386,6 @@ def edited_toml(draw, text: str) -> str:
         if not doc:
             break
     return to_toml(doc, unrepresentable="0")  # e.g. an integer beyond 64 bits
-
-
-# -- byte-level corruption -----------------------------------------------------------------
-
-@st.composite
-def corrupted(draw, data: bytes) -> bytes:
-    """The bytes with one corruption: a flipped run, garbage, a cut, a duplicate, zeros."""
-    n = len(data)
-    op = draw(st.sampled_from(["flip", "garbage", "truncate", "insert", "zero", "duplicate",
-                               "swap-lines", "empty"]))
-    at = draw(st.integers(0, max(n - 1, 0)))
-    length = draw(st.sampled_from([1, 2, 8, 64, 1024, 4096]))
-    if op == "empty":
-        return b""
-    if op == "truncate":
-        return data[:at]
-    if op == "flip":
-        return data[:at] + bytes(b ^ 0xFF for b in data[at:at + length]) + data[at + length:]
-    if op == "zero":
-        return data[:at] + bytes(len(data[at:at + length])) + data[at + length:]
-    if op == "garbage":
-        junk = draw(st.binary(min_size=1, max_size=64)) * (length // 8 + 1)
-        return data[:at] + junk[:length] + data[at + length:]
-    if op == "insert":
-        return data[:at] + draw(st.binary(min_size=1, max_size=32)) + data[at:]
-    if op == "duplicate":
-        return data[:at] + data[at:at + length] * 2 + data[at + length:]
-    lines = data.split(b"\n")
-    i, j = draw(st.integers(0, len(lines) - 1)), draw(st.integers(0, len(lines) - 1))
-    lines[i], lines[j] = lines[j], lines[i]
-    return b"\n".join(lines)
 
 
 # -- memory bound for the in-process cases ---------------------------------------------------
