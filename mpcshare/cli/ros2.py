@@ -105,6 +105,10 @@ def _cmd_sim(args: argparse.Namespace) -> int:
         raise InputError("argument", "--wait", "must be > 0 s")
     if args.rate is not None and not args.rate > 0:
         raise InputError("argument", "--rate", "must be > 0")
+    if args.out is not None:  # before the run, not after it
+        from mpcshare.targets import check_folder
+
+        check_folder(args.out, "--out")
     _import()
     from mpcshare.ros2.sim import main_sim
 
@@ -116,6 +120,10 @@ def _cmd_sim(args: argparse.Namespace) -> int:
 
 
 def _cmd_latency(args: argparse.Namespace) -> int:
+    if args.json is not None:  # before the measurement, not after it
+        from mpcshare.targets import check_file
+
+        check_file(args.json, "--json")
     _import()
     from mpcshare.ros2.latency import main_latency
 

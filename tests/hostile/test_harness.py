@@ -205,6 +205,13 @@ VERBS: tuple[Verb, ...] = (
          quick=False),
     Verb("ros latency", ("ros", "latency", "--json", "{out}"), writes={"--json": "file"},
          quick=False),
+    # Without the ros2 extra (the test venv) every call ends at cyclonedds' import.
+    Verb("ros2 node", ("ros2", "node", "scenario.toml"), reads=("scenario.toml",),
+         quick=False),
+    Verb("ros2 sim", ("ros2", "sim", "scenario.toml", "--out", "{out}"),
+         reads=("scenario.toml",), writes={"--out": "folder"}, quick=False),
+    Verb("ros2 latency", ("ros2", "latency", "--json", "{out}"), writes={"--json": "file"},
+         quick=False),
 )
 VERB = {v.name: v for v in VERBS}
 
