@@ -32,9 +32,11 @@ import numpy as np
 
 from mpcshare.analysis import alpha_total_variation
 from mpcshare.deliberative.mediator import NO_MOTION
+from mpcshare.errors import InputError
 from mpcshare.human import HumanInput, arc_increment, joystick_to_command
 from mpcshare.safety.supervisor import limit_increment
 from mpcshare.world._geometry import point_segment_dist2, points_in_polygon, polygon_edges
+from mpcshare.world.params import MAX_COORDINATE
 from mpcshare.world.recordings import Recording
 
 #: ``stopped``: U keeps less than this fraction of U_h's position step.
@@ -126,15 +128,35 @@ def footprint_clearance(corners: np.ndarray, points: np.ndarray) -> float:
     return float(math.sqrt(float(d2.min())))
 
 
+#: A recorded Twist beyond this multiple of the platform's limits is refused [-].
+MAX_COMMAND = 10.0
+
+
 def recorded_commands(rec: Recording, platform: Any) -> tuple[np.ndarray, str]:
     """(n, 2) the driver's (v [m/s], omega [rad/s]) at each scan, and where it came from.
 
     A Twist as recorded; a Joy's deflections through
     :func:`~mpcshare.human.joystick_to_command`; none: the motion to the next pose (the
-    last scan keeps the one before it).
+    last scan keeps the one before it). A Twist sample that is not finite is read as the
+    zero command, as the supervisor reads a faulty stick (the source says how many); one
+    beyond :data:`MAX_COMMAND` times the platform's limits is an :class:`InputError` (no
+    driver of this platform commanded it: a unit or decoding error).
     """
     if rec.commands is not None and rec.command_kind == "twist":
-        return np.asarray(rec.commands, dtype=float), f"twist {rec.topics.get('cmd', '')}"
+        cmds = np.array(rec.commands, dtype=float).reshape(-1, 2)
+        topic = rec.topics.get("cmd", "")
+        bad = ~np.isfinite(cmds).all(axis=1)
+        cmds[bad] = 0.0
+        lim = MAX_COMMAND * np.array([platform.v_max, platform.omega_max])
+        over = np.flatnonzero((np.abs(cmds) > lim).any(axis=1))
+        if over.size:
+            k = int(over[0])
+            raise InputError(rec.source, topic or "cmd",
+                             f"command (v, omega) = ({cmds[k, 0]:g}, {cmds[k, 1]:g}) at scan "
+                             f"{k} is beyond {MAX_COMMAND:g} times the platform's limits "
+                             "(a unit or decoding error?)")
+        zeroed = f" ({int(bad.sum())} non-finite samples read as 0)" if bad.any() else ""
+        return cmds, f"twist {topic}{zeroed}"
     if rec.commands is not None and rec.command_kind == "joy":
         out = np.array([joystick_to_command(HumanInput(0.0, float(a), float(b), True), platform)
                         for a, b in rec.commands]).reshape(-1, 2)
@@ -209,6 +231,12 @@ def assess(
     """
     sc = loop.scenario
     T = sc.sim.T
+    if len(rec) and float(np.max(np.abs(rec.poses))) > MAX_COORDINATE:
+        k = int(np.argmax(np.max(np.abs(rec.poses), axis=1)))
+        raise InputError(rec.source, rec.topics.get("odom", "pose"),
+                         f"pose {tuple(float(v) for v in rec.poses[k])} at scan {k} is beyond "
+                         f"{MAX_COORDINATE:g} (m, rad): not a pose of a platform on Earth's "
+                         "floor (a unit or decoding error?)")
     loop.reset()
     delib, seq, plant = loop.deliberative, loop.sequencer, loop.execution.plant
     mode = loop.mode
