@@ -57,8 +57,10 @@ def handle(args: argparse.Namespace) -> int:
         try:
             built = build_map(rec.scans, params, progress=bar.update)
         except ValueError as e:
-            raise InputError(str(args.recording), "--resolution",
-                             str(e).split(": ", 1)[-1]) from None
+            what, _, why = str(e).partition(": ")
+            raise InputError(str(args.recording),
+                             "--resolution" if what == "resolution" else f"({what})",
+                             why) from None
     grid = built.grid()
     try:
         out.parent.mkdir(parents=True, exist_ok=True)  # as `run --out` makes its folder

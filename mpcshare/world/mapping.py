@@ -40,6 +40,7 @@ from mpcshare.world.maps import (
     cells_problem,
     extent_problem,
 )
+from mpcshare.world.params import MAX_COORDINATE
 from mpcshare.world.scan import LaserScan
 
 #: A grid larger than this is refused: the limit of :func:`~mpcshare.world.maps.load_map`,
@@ -154,7 +155,8 @@ def build_map(
     Raises
     ------
     ValueError
-        No scans, or a grid of more than ``MAX_CELLS`` cells.
+        No scans, poses or returns beyond ``MAX_COORDINATE``, or a grid of more than
+        ``MAX_CELLS`` cells.
     """
     if not len(scans):
         raise ValueError("scans: need at least one scan")
@@ -197,6 +199,9 @@ def _grid(scans: Sequence[LaserScan], params: MapParams) -> _Grid:
     """The grid covering every scanner pose and return, with the margin, on whole cells."""
     res = float(params.resolution)
     x0, y0, x1, y1 = _extent(scans, params.margin)
+    if not max(abs(x0), abs(y0), abs(x1), abs(y1)) <= MAX_COORDINATE:  # NaN too
+        raise ValueError(f"scans: a pose or a return beyond {MAX_COORDINATE:g} m (x from {x0:g} "
+                         f"to {x1:g}, y from {y0:g} to {y1:g}): not a floor a map can hold")
     ox, oy = math.floor(x0 / res) * res, math.floor(y0 / res) * res
     cols = int(math.floor((x1 - ox) / res)) + 1  # the cell holding x1 too
     rows = int(math.floor((y1 - oy) / res)) + 1
