@@ -41,7 +41,7 @@ from mpcshare.node import SharedControlNode
 from mpcshare.scenario import load_scenario
 from mpcshare.world.scan import LaserScan
 
-MIN_CASES = 1500
+MIN_CASES = 1550
 CASES: dict[str, int] = {}
 
 FUZZ = settings(deadline=None, database=None, derandomize=True,

@@ -44,7 +44,7 @@ from hypothesis import strategies as st
 
 from mpcshare.world.scan import LaserScan
 
-MIN_CASES = 400
+MIN_CASES = 450
 CASES: dict[str, int] = {}
 
 FUZZ = settings(deadline=None, database=None, derandomize=True,
