@@ -511,7 +511,7 @@ def test_argument_values(workspace, name, data):
 
 
 SLOW_VALUES = [(v.name, opt, value) for v in VERBS if not v.quick
-               for opt in _options(v.command)
+               for opt in _options(v.path)
                for value in (FAIL_FIRST_TARGETS if opt in v.writes else FAIL_FIRST_NAMES)]
 
 
