@@ -205,6 +205,10 @@ VERBS: tuple[Verb, ...] = (
          quick=False),
     Verb("ros latency", ("ros", "latency", "--json", "{out}"), writes={"--json": "file"},
          quick=False),
+    # A fit reads every scan of the recording (the harness's 12 are too few to fit: exit 2).
+    Verb("laser fit", ("laser", "fit", "rec.bag", "--out", "{out}"), reads=("rec.bag",),
+         writes={"--out": "file"}, quick=False),
+    Verb("laser presets", ("laser", "presets")),
     # Without the ros2 extra (the test venv) every call ends at cyclonedds' import.
     Verb("ros2 node", ("ros2", "node", "scenario.toml"), reads=("scenario.toml",),
          quick=False),
