@@ -96,6 +96,10 @@ def _cmd_sim(args: argparse.Namespace) -> int:
         raise InputError("argument", "--rate", "must be > 0")
     if not args.master_wait >= 0:
         raise InputError("argument", "--master-wait", "must be >= 0 s (inf: wait for ever)")
+    if args.out is not None:  # before the run, not after it
+        from mpcshare.targets import check_folder
+
+        check_folder(args.out, "--out")
     return main_sim(args.scenario, tuple(args.overrides), seed=args.seed, wait=args.wait,
                     rate=args.rate, out=args.out, scan_topic=args.scan_topic,
                     master_wait=args.master_wait)
@@ -103,5 +107,10 @@ def _cmd_sim(args: argparse.Namespace) -> int:
 
 def _cmd_latency(args: argparse.Namespace) -> int:
     from mpcshare.ros.latency import main_latency
+
+    if args.json is not None:  # before the measurement, not after it
+        from mpcshare.targets import check_file
+
+        check_file(args.json, "--json")
 
     return main_latency(args.count, args.json, args.scheme)
