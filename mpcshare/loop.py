@@ -325,7 +325,9 @@ class Loop:
             raw = HumanInput(t, 0.0, 0.0, True)
         # Supervise: both inputs are checked before any layer uses them.
         verdict = self.supervisor.check(t, self.injector.human(t, raw), scan)
-        self.guard.observe(pose, scan, accepted=verdict.scan is scan)
+        # A substitute (blocked) scan is not a measurement: no memory takes it in (REP 117).
+        measured = verdict.scan if verdict.scan is scan else None
+        self.guard.observe(pose, scan, accepted=measured is not None)
         # Human: U_h(k), the joystick's (v, omega) along the exact arc over T.
         v_h, w_h = joystick_to_command(verdict.inp, self.scenario.platform)
         u_h = arc_increment(pose[2], v_h, w_h, self.T)
@@ -336,7 +338,7 @@ class Loop:
         points = self.guard.obstacle_points(verdict.scan)
         if self.predictive is not None:
             d, s = self.predictive.step(d, pose, (self.state.v, self.state.omega),
-                                        (v_h, w_h), u_h, verdict.scan, seq_fail)
+                                        (v_h, w_h), u_h, measured, seq_fail)
         else:
             s = self.sequencer.step(pose, u_h, d.u_m, fail=seq_fail, obstacle_points=(
                 points if self.guard.points_for_sequencer else None))

@@ -526,7 +526,9 @@ class SharedControlNode:
         if self.mode == "anm":  # no human at the stick
             raw = HumanInput(t, 0.0, 0.0, True)
         verdict = self.supervisor.check(t, self.injector.human(t, raw), scan)
-        self.guard.observe(pose, scan, accepted=verdict.scan is scan)
+        # A substitute (blocked) scan is not a measurement: no memory takes it in (REP 117).
+        measured = verdict.scan if verdict.scan is scan else None
+        self.guard.observe(pose, scan, accepted=measured is not None)
         inp, scan = verdict.inp, verdict.scan
 
         # Human signal U_h(k): the joystick's (v, omega) along the exact arc over T.
@@ -541,7 +543,7 @@ class SharedControlNode:
         points = self.guard.obstacle_points(scan)
         if self.predictive is not None:
             d, s = self.predictive.step(d, pose, (state.v, state.omega), (v_h, w_h), u_h,
-                                        scan, seq_fail)
+                                        measured, seq_fail)
         else:
             s = self.sequencer.step(pose, u_h, d.u_m, fail=seq_fail, obstacle_points=(
                 points if self.guard.points_for_sequencer else None))

@@ -162,3 +162,68 @@ def test_with_support_a_thin_pole_seen_twice_is_remembered():
     f.observe(np.zeros(3), None, points=pole + 0.005)
     f.observe(np.zeros(3), None, points=np.zeros((0, 2)))
     assert len(f.memory_points) >= 1
+
+
+# -- a substitute scan is not a measurement ------------------------------------------------
+#: Standing 0.6 m before box C of paper-obstacles (its face at x = 3.3 m, |y| <= 0.2 m),
+#: the stick at rest, one invalid scan (every beam NaN) at t = 0.5 s: the supervisor hands
+#: the layers its blocked substitute scan for that step.
+_BEFORE_C = ("scheme=predictive", "start=[2.7, 0.0, 0.0]",
+             'faults=[{kind="scan_invalid", start=0.5, duration=0.1}]')
+_FAULT_STEP = 5
+
+
+def _on_box_c(points: np.ndarray) -> np.ndarray:
+    """Which points lie on box C's outline (within 3 cm: the laser's noise is 5 mm)."""
+    x, y = points[:, 0], points[:, 1]
+    inside = (x >= 3.27) & (x <= 3.73) & (np.abs(y) <= 0.23)
+    core = (x > 3.33) & (x < 3.67) & (np.abs(y) < 0.17)
+    return inside & ~core
+
+
+def _memories_of_the_loop(steps):
+    from mpcshare.human.sources import ScriptedSource
+    from mpcshare.runspec import RunSpec
+
+    loop = RunSpec("paper-obstacles", seed=0, overrides=_BEFORE_C).make_loop(
+        human=ScriptedSource([(0.0, 0.0, 0.0)]))
+    out = []
+    for _ in range(steps):
+        loop.step()
+        out.append(loop.predictive.sequencer.memory.points.copy())
+    return out
+
+
+def _memories_of_the_node(steps):
+    from mpcshare.node import SharedControlNode, SimulatedRobot
+    from mpcshare.scenario import load_scenario
+
+    sc = load_scenario("paper-obstacles", list(_BEFORE_C))
+    node, rob = SharedControlNode(sc, predictive=True), SimulatedRobot(sc)
+    out = []
+    for _ in range(steps):
+        s = rob.sense()
+        node.on_odom(s.pose, s.twist, s.t)
+        node.on_joy([0.0, 0.0], s.t)  # the stick at rest
+        node.on_scan(s.scan)
+        rob.drive(*node.tick(s.t))
+        out.append(node.predictive.sequencer.memory.points.copy())
+    return out
+
+
+@pytest.mark.parametrize("memories", [_memories_of_the_loop, _memories_of_the_node],
+                         ids=["loop", "node"])
+def test_a_substitute_scan_neither_adds_to_nor_clears_the_predictive_memory(memories):
+    """The supervisor's blocked scan (rings round the scanner, so that the ANM sees no free
+    direction) is no measurement: the predictive sequencer's memory keeps what the laser
+    saw (box C, every point of it) and gains none of the substitute's points, in the fault's
+    step and after it, in the loop and at the node. (Break: hand ``verdict.scan`` to the
+    predictive step, as before issue 22's fix: 250 points 15 cm from the platform stay in
+    memory while it stands, and 7 of box C's points are taken as seen free.)"""
+    mem = memories(_FAULT_STEP + 4)
+    before = int(_on_box_c(mem[_FAULT_STEP - 1]).sum())
+    assert before > 50  # the laser sees C's face
+    for k in range(_FAULT_STEP, len(mem)):
+        pts = mem[k]
+        assert _on_box_c(pts).all(), (k, pts[~_on_box_c(pts)][:3])
+        assert int(_on_box_c(pts).sum()) >= before - 1, k  # the step's own draws differ
