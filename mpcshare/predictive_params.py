@@ -80,6 +80,15 @@ class PredictiveParams:
         0 (default): every return is remembered; above 0 [m], only those with another
         return within this distance, in the scan or the previous one (a real laser's lone
         mixed pixels and outliers are not kept: ``ProtectiveField``'s ``support``).
+    memory_clear_close : bool
+        False (default): a return within 5 cm of the footprint is remembered while it is
+        within ``memory`` (the worst sample stands); True: also forgotten once a later scan
+        reads free space beyond it (a heavy-tailed laser's short outliers:
+        ``ProtectiveField``'s ``clear_close``).
+    memory_lone : {"check", "drop"}
+        A return ``memory_support`` finds alone: checked in its own step ("check", the
+        default) or left out of the check too ("drop", a speckle filter):
+        ``ProtectiveField``'s ``lone``.
     alpha_band : float
         Width of the blend into the correction phase on P_h (dimensionless): the predictive
         mediator's alpha is eq. 5's times clip((P0 - P_h) / alpha_band, 0, 1), continuous
@@ -167,6 +176,8 @@ class PredictiveParams:
     qp: Literal["daqp", "osqp"] = "daqp"
     memory: NonNeg = 1.5
     memory_support: NonNeg = 0.0
+    memory_clear_close: bool = False
+    memory_lone: Literal["check", "drop"] = "check"
     alpha_band: Pos = 0.2
     alpha_rate: Pos = 2.0
     alpha_release: Pos = 0.5

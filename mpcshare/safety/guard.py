@@ -90,7 +90,8 @@ class SafetyGuard:
         if safety.protective_stop:
             self.protective = ProtectiveField.for_platform(
                 platform, self.T, safety.protective_margin, safety.protective_memory,
-                safety.protective_support)
+                safety.protective_support, safety.protective_clear_close,
+                safety.protective_lone)
 
     @property
     def needs_points(self) -> bool:

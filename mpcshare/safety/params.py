@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import ConfigDict, Field
 
@@ -73,6 +73,13 @@ class SafetyParams:
         return within this distance, in the scan or the previous one (a real laser's lone
         mixed pixels and outliers are checked in their step, not kept:
         :class:`~mpcshare.safety.protective.ProtectiveField`'s ``support``).
+    protective_clear_close : bool
+        False (default): a return within 5 cm of the footprint is remembered while it is
+        within ``protective_memory``; True: also forgotten once a later scan reads free
+        space beyond it (``ProtectiveField``'s ``clear_close``).
+    protective_lone : {"check", "drop"}
+        A return ``protective_support`` finds alone: checked in its own step ("check", the
+        default) or left out of the check too ("drop"): ``ProtectiveField``'s ``lone``.
     """
 
     __pydantic_config__ = ConfigDict(extra="forbid")
@@ -92,3 +99,5 @@ class SafetyParams:
     protective_margin: NonNeg = 0.02
     protective_memory: NonNeg = 1.5
     protective_support: NonNeg = 0.0
+    protective_clear_close: bool = False
+    protective_lone: Literal["check", "drop"] = "check"

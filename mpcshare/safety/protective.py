@@ -55,7 +55,7 @@ if TYPE_CHECKING:
     from mpcshare.world.scan import LaserScan
 
 
-def _seen(scan: LaserScan, pts: np.ndarray) -> np.ndarray:
+def _seen(scan: LaserScan, pts: np.ndarray, free_only: np.ndarray | None = None) -> np.ndarray:
     """Which remembered points (world frame, [m]) the scan accounts for.
 
     A point is accounted for when it is in the scan's field of view and either the scan
@@ -72,6 +72,8 @@ def _seen(scan: LaserScan, pts: np.ndarray) -> np.ndarray:
     and any other value (a driver's no-return code such as 81.83 m or 0) are no measurement,
     so they neither re-measure nor free a point. A point whose bearing falls in a sector
     without beams (an explicit beam list with a gap) is out of view.
+
+    ``free_only``: (n,) points that only free space accounts for (re-measured, they stay).
     """
     sx, sy, sth = (float(v) for v in scan.pose)
     dx, dy = pts[:, 0] - sx, pts[:, 1] - sy
@@ -106,7 +108,10 @@ def _seen(scan: LaserScan, pts: np.ndarray) -> np.ndarray:
     ret = (r >= scan.range_min) & (r <= scan.range_max)  # returns only (NaN compares False)
     near = (ret & (np.abs(r - dd) <= REMEASURED)).any(axis=1)
     free = (np.isposinf(r) | (ret & (r >= dd + SEEN_TOLERANCE))).all(axis=1)
-    out[ahead] = inside & (near | free)
+    seen = near | free
+    if free_only is not None:
+        seen = np.where(free_only[ahead], free, seen)
+    out[ahead] = inside & seen
     return out
 
 
@@ -230,10 +235,31 @@ class ProtectiveField:
         place. Without it such a phantom within :data:`KEEP_WITHIN` of the footprint would
         be kept for as long as the platform stands, and every plan near it refused (the
         predictive scheme froze on fitted real lasers so, issue 22).
+    clear_close : bool
+        False (default): a return within :data:`KEEP_WITHIN` of the footprint is kept for
+        as long as it stays within the memory (the worst sample stands). True: it is also
+        forgotten when a later scan shows free space beyond it (the beam on its bearing
+        and both neighbours reach :data:`SEEN_TOLERANCE` beyond it, or read no return); a
+        return near it still does not replace it, so the noise cannot walk it away. A
+        heavy-tailed laser's outlier is several cm short of the surface (the leg-tracker
+        preset: 3.4 % of beams, 6.3 cm); kept, the worst of hundreds of them stood between
+        the platform and a surface it stood beside, and the predictive scheme froze there
+        (issue 22). The next scans read past it, so it goes; a surface does not read free.
+    lone : {"check", "drop"}
+        What becomes of a return the support rule finds alone (with ``support`` > 0):
+        "check" (default) checks it in its own step; "drop" leaves it out of the step's
+        check as well, as ROS laser_filters' speckle filter removes isolated returns
+        before any layer sees them. A heavy-tailed laser puts one on most surfaces near
+        the platform every scan (3.4 % of beams 6.3 cm short on the leg-tracker preset):
+        checked, they refused one plan in two beside a box and the predictive scheme went
+        to and fro there until it timed out (issue 22). An object a single beam hits is
+        hit again in the next scan, and then supported by the first: it is checked one
+        period later.
     """
 
     def __init__(self, half_length: float, half_width: float, margin: float, memory: float,
-                 reach: float, support: float = 0.0) -> None:
+                 reach: float, support: float = 0.0, clear_close: bool = False,
+                 lone: str = "check") -> None:
         for name, val in (("half_length", half_length), ("half_width", half_width),
                           ("reach", reach)):
             if not (math.isfinite(val) and val > 0):
@@ -245,6 +271,10 @@ class ProtectiveField:
         if not (math.isfinite(support) and support >= 0):
             raise ValueError(f"support: must be >= 0 in [m], got {support}")
         self.support = float(support)
+        self.clear_close = bool(clear_close)
+        if lone not in ("check", "drop"):
+            raise ValueError(f"lone: must be 'check' or 'drop', got {lone!r}")
+        self.lone = lone
         self.half_length = float(half_length)
         self.half_width = float(half_width)
         self.margin = float(margin)
@@ -254,7 +284,8 @@ class ProtectiveField:
 
     @classmethod
     def for_platform(cls, platform: PlatformParams, T: float, margin: float,
-                     memory: float, support: float = 0.0) -> ProtectiveField:
+                     memory: float, support: float = 0.0,
+                     clear_close: bool = False, lone: str = "check") -> ProtectiveField:
         """The field of a platform driven with period ``T`` [s].
 
         Its reach is the farthest a point can be from the reference point and still be
@@ -265,7 +296,7 @@ class ProtectiveField:
         hl, hw = 0.5 * platform.length, 0.5 * platform.width
         reach = (platform.v_max * T + platform.v_max ** 2 / (2.0 * platform.a_max)
                  + math.hypot(hl, hw) + margin + 1e-3)
-        return cls(hl, hw, margin, memory, reach, support)
+        return cls(hl, hw, margin, memory, reach, support, clear_close, lone)
 
     def reset(self) -> None:
         """Forget every point."""
@@ -316,7 +347,10 @@ class ProtectiveField:
                     if both.shape[0] else np.zeros(0, dtype=bool))
         close, rest = cur[close_fp[:nc]], cur[~close_fp[:nc]]
         if scan is not None and cand.shape[0] and np.asarray(scan.ranges).size:
-            cand = cand[~_seen(scan, cand) | close_fp[nc:]]
+            if self.clear_close:  # a close one only by free space beyond it
+                cand = cand[~_seen(scan, cand, free_only=close_fp[nc:])]
+            else:
+                cand = cand[~_seen(scan, cand) | close_fp[nc:]]
         if close.shape[0]:
             cand = np.concatenate([cand, close])
         if cand.shape[0]:
@@ -330,7 +364,7 @@ class ProtectiveField:
         self._memory = cand
         self._last = rest  # the close ones are in the memory already
         self._points = np.concatenate([cand, rest]) if rest.shape[0] else cand
-        if lone.shape[0]:  # checked in this step, not remembered
+        if lone.shape[0] and self.lone == "check":  # checked in this step, not remembered
             self._points = np.concatenate([self._points, lone])
 
     @property

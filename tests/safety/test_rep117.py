@@ -164,6 +164,52 @@ def test_with_support_a_thin_pole_seen_twice_is_remembered():
     assert len(f.memory_points) >= 1
 
 
+
+def test_with_lone_drop_a_lone_return_is_not_even_checked_and_a_pole_seen_twice_is():
+    """``lone = "drop"`` (a speckle filter): the lone return is left out of the step's
+    check too, the wall is checked and kept; a thin pole hit by one beam in two scans is
+    checked from the second on (supported by the first). (Break: ignore ``lone``, and the
+    lone point is in the checked points.)"""
+    pose = np.zeros(3)
+    f = ProtectiveField(HL, HW, 0.02, 1.5, 1.0, support=0.03, lone="drop")
+    wall = np.column_stack([np.full(41, HL + 0.03), np.linspace(-0.2, 0.2, 41)])
+    lone = [0.2, HW + 0.02]
+    f.observe(pose, None, points=np.concatenate([wall, [lone]]))
+    assert lone not in f.points.tolist() and len(f.points) == 41
+    pole = np.array([[0.2, -HW - 0.02]])
+    g = ProtectiveField(HL, HW, 0.02, 1.5, 1.0, support=0.03, lone="drop")
+    g.observe(pose, None, points=pole)
+    assert len(g.points) == 0
+    g.observe(pose, None, points=pole + 0.005)
+    assert len(g.points) == 1
+
+
+def _beam_ahead(r_ahead: float, r_around: float):
+    """A scan from the reference point: the beam straight ahead reads ``r_ahead`` [m],
+    both its neighbours ``r_around`` [m], every other beam no return (+inf)."""
+    r = np.full(361, math.inf)
+    r[179], r[180], r[181] = r_around, r_ahead, r_around
+    return _scan(r)
+
+
+@pytest.mark.parametrize("clear_close", [False, True])
+def test_a_close_outlier_goes_once_the_beams_read_past_it_but_a_close_return_stays(
+        clear_close):
+    """A return 2 cm off the footprint's front (within KEEP_WITHIN), the surface 12 cm
+    off. ``clear_close``: the next scan reading the surface on its bearing and both
+    neighbours (free space 10 cm beyond it) forgets it; a scan re-measuring it 5 mm
+    farther keeps it (the worst sample stands: no creep). Without ``clear_close`` (the
+    default) it stays in both cases. (Break: apply ``free_only`` to every point, or drop
+    ``free_only`` from the close ones: one of the two cases fails.)"""
+    pose = np.zeros(3)
+    near, surface = HL + 0.02, HL + 0.12
+    for second, gone in (((surface, surface), clear_close), ((near + 0.005, surface), False)):
+        f = ProtectiveField(HL, HW, 0.02, 1.5, 1.0, clear_close=clear_close)
+        f.observe(pose, _beam_ahead(near, surface))
+        f.observe(pose, _beam_ahead(*second))
+        kept = any(abs(x - near) < 1e-6 and abs(y) < 1e-6 for x, y in f.points.tolist())
+        assert kept is not gone, (second, clear_close)
+
 # -- a substitute scan is not a measurement ------------------------------------------------
 #: Standing 0.6 m before box C of paper-obstacles (its face at x = 3.3 m, |y| <= 0.2 m),
 #: the stick at rest, one invalid scan (every beam NaN) at t = 0.5 s: the supervisor hands
@@ -227,3 +273,29 @@ def test_a_substitute_scan_neither_adds_to_nor_clears_the_predictive_memory(memo
         pts = mem[k]
         assert _on_box_c(pts).all(), (k, pts[~_on_box_c(pts)][:3])
         assert int(_on_box_c(pts).sum()) >= before - 1, k  # the step's own draws differ
+
+
+#: The memories robust to a heavy-tailed laser (issue 22): the support rule at 3 cm, lone
+#: returns dropped, close outliers forgotten once the beams read past them.
+ROBUST = ("predictive.memory_support=0.03", "predictive.memory_lone=drop",
+          "predictive.memory_clear_close=true")
+
+
+@pytest.mark.slow
+def test_the_predictive_scheme_passes_the_box_it_froze_beside_on_the_leg_tracker(tmp_path):
+    """Random field 1 of seed 1402 (straight driver, as in the real-lasers study): on the
+    leg-tracker preset the predictive scheme stood beside a laser box until the timeout
+    (tail outliers 6 cm short of its face remembered within 5 cm of the footprint, and
+    those of each new scan refusing its plans); the ideal laser passes. With the robust
+    memories it reaches the goal. (Break: leave out ``predictive.memory_lone=drop`` or
+    ``predictive.memory_clear_close=true``: it times out.)"""
+    from mpcshare.generate import FieldParams, SceneParams
+    from mpcshare.runspec import RunSpec
+    from mpcshare.sweep.scenes import write_scenes
+
+    scene = write_scenes(tmp_path, "field", 2, 1402, FieldParams(
+        driver="straight", scene=SceneParams(tremor_amplitude=0.08)),
+        prefix="field-straight")[1]
+    spec = RunSpec(str(scene.path), "collaborative", 0,
+                   ("laser.preset=leg-tracker", *ROBUST), scheme="predictive")
+    assert spec.make_loop().run().termination == "goal"

@@ -144,7 +144,8 @@ class PredictiveSequencer:
         hl, hw = 0.5 * platform.length, 0.5 * platform.width
         reach = platform.v_max * self.N * self.T + math.hypot(hl, hw) + params.margin + 0.05
         self.memory = ProtectiveField(hl, hw, params.margin, params.memory, reach,
-                                      params.memory_support)
+                                      params.memory_support, params.memory_clear_close,
+                                      params.memory_lone)
         self.reset()
 
     def reset(self) -> None:
