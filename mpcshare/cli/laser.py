@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -50,10 +51,12 @@ def _presets() -> int:
 
 
 def _fit(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
     from mpcshare.atomic import atomic_write_text
     from mpcshare.errors import InputError
     from mpcshare.laser_preset import preset_to_toml
-    from mpcshare.world.laser_fit import MATCHED, fit_laser
+    from mpcshare.world.laser_fit import CALIBRATION_ROUNDS, MATCHED, fit_laser
     from mpcshare.world.recordings import read_recording
 
     out = Path(args.out)
@@ -70,8 +73,11 @@ def _fit(args: argparse.Namespace) -> int:
     if len(rec) < 2 or max(len(sc.ranges) for sc in rec.scans) < 3:
         raise InputError(str(args.recording), "(scans)", "a fit needs at least 2 scans of at "
                          "least 3 beams")
-    try:
-        fit = fit_laser(rec, max_scans=args.max_scans, seed=args.seed)
+    try:  # 5-40 s: a bar of the fit's stages on a terminal
+        with tqdm(total=CALIBRATION_ROUNDS + 2, unit="stage", desc="laser fit", leave=False,
+                  disable=not sys.stderr.isatty(), dynamic_ncols=True) as bar:
+            fit = fit_laser(rec, max_scans=args.max_scans, seed=args.seed,
+                            progress=bar.update)
     except (ValueError, ArithmeticError) as e:  # a layout or limits no laser model takes
         msg = str(e).splitlines()
         raise InputError(str(args.recording), "(scans)", "cannot fit the laser model: "

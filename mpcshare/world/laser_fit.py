@@ -41,6 +41,7 @@ has: they stay at their defaults.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -426,7 +427,8 @@ def replayed_statistics(rec: Recording, params: LaserParams, rng: np.random.Gene
 
 
 def fit_laser(rec: Recording, max_scans: int = 2000, seed: int = 0,
-              rounds: int = CALIBRATION_ROUNDS) -> LaserFit:
+              rounds: int = CALIBRATION_ROUNDS,
+              progress: Callable[[int], Any] | None = None) -> LaserFit:
     """Fit every key the recording can tell (module docstring), then the simulated moments.
 
     Parameters
@@ -439,9 +441,15 @@ def fit_laser(rec: Recording, max_scans: int = 2000, seed: int = 0,
         Seeds the replays' draws.
     rounds : int
         Rounds of scaling the five rates by measured over simulated.
+    progress : callable, optional
+        Called with 1 after each of the fit's ``rounds + 2`` stages (the direct estimates,
+        the first replays, each round's replays; a fit that stops early calls it with the
+        stages skipped), e.g. a tqdm bar's ``update``.
     """
+    tick = progress if progress is not None else (lambda n: None)
     sub = _selected(rec, max_scans)
     values, notes = initial_fit(sub, seed)
+    tick(1)
     measured = scan_statistics(sub, max_scans=len(sub))
     # noise_std is fitted on the static changes themselves (fit_noise); the tail's fraction
     # is refined here too, since mixed pixels and dropouts add to the changes' tail.
@@ -450,7 +458,8 @@ def fit_laser(rec: Recording, max_scans: int = 2000, seed: int = 0,
     geometry = replay_geometry(sub, params)
     rng = np.random.default_rng(seed)
     simulated = replayed_statistics(sub, params, rng, geometry)
-    for _ in range(rounds):
+    tick(1)
+    for done in range(rounds):
         before = dict(values), dict(simulated)
         for key, stat in MATCHED:
             m, s = measured.get(stat), simulated.get(stat)
@@ -464,9 +473,11 @@ def fit_laser(rec: Recording, max_scans: int = 2000, seed: int = 0,
         values["tail_fraction"] = min(values["tail_fraction"], 1.0)
         params = laser_params(values)
         simulated = replayed_statistics(sub, params, rng, geometry)
+        tick(1)
         if _miss(simulated, measured) > _miss(before[1], measured):  # worse: keep the last
             values, simulated = before
             params = laser_params(values)
+            tick(rounds - done - 1)
             break
     values = {k: v if isinstance(v, str) else (int(v) if k == "beams" else float(v))
               for k, v in values.items()}  # plain numbers (numpy's would not print as TOML)

@@ -60,10 +60,23 @@ def synthetic_bag(path, n_moves: int = 120, seed: int = 3):
     return path
 
 
+#: The progress ticks of the module's fit (the ``fitted`` fixture).
+PROGRESS: list[int] = []
+
+
 @pytest.fixture(scope="module")
 def fitted(tmp_path_factory):
     bag = synthetic_bag(tmp_path_factory.mktemp("fit") / "synthetic.bag")
-    return bag, fit_laser(read_recording(bag))
+    PROGRESS.clear()
+    return bag, fit_laser(read_recording(bag), progress=PROGRESS.append)
+
+
+def test_the_fits_progress_reaches_its_total(fitted):
+    """``laser fit``'s bar: the stages counted add up to ``rounds + 2`` (a fit that stops
+    early counts the rounds it skips). (Break: drop the tick after a round's replays.)"""
+    from mpcshare.world.laser_fit import CALIBRATION_ROUNDS
+
+    assert fitted[1] is not None and sum(PROGRESS) == CALIBRATION_ROUNDS + 2
 
 
 def test_a_synthetic_scanner_is_recovered_within_the_stated_bounds(fitted):
