@@ -73,6 +73,16 @@ def main_latency(count: int, json_path: str | None, scheme: str = "paper") -> in
     if scheme not in SCHEMES:
         raise InputError("argument", "--scheme",
                          f"unknown scheme {scheme!r} (available: {', '.join(SCHEMES)})")
+    # rospy and roscore before roscore is started: without them, one error line at once
+    # rather than a master started for nothing (or a traceback from spawning it).
+    import shutil
+
+    from mpcshare.ros.node import import_rospy
+
+    import_rospy()
+    if shutil.which("roscore") is None:
+        raise InputError("roscore", "(PATH)", "ROS 1's roscore is not on PATH: apt-get "
+                         "install ros-core")
     res = measure_latency(count, extra=("--scheme", scheme))
     res["scheme"] = scheme
     text = json.dumps(res)
