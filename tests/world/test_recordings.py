@@ -163,6 +163,34 @@ def test_carmen_flaser_round_trip_with_nan_and_max_range_no_returns(tmp_path, gz
         assert b.angle_increment == pytest.approx(math.radians(1.0))
 
 
+def test_a_carmen_reading_beyond_any_lasers_reach_is_no_return(tmp_path):
+    """A FLASER reading of 1e308 m (a writer's DBL_MAX for "nothing came back") reads as
+    +inf, REP 117's no return, and the scans keep the log's own largest reading as their
+    range_max; a ROBOTLASER header claiming such a maximum range is one error naming its
+    line. (Break: read the 1e308 as a range: range_max becomes 1e308 and assess's geometry
+    overflowed.)"""
+    scans, poses = _scans()
+    text = carmen_text(scans, poses).splitlines()
+    at = [i for i, ln in enumerate(text) if ln.startswith("FLASER")][2]  # scan 2
+    toks = text[at].split()
+    toks[2 + 7] = "1e308"  # its beam 7
+    text[at] = " ".join(toks)
+    path = tmp_path / "huge.log"
+    path.write_text("\n".join(text) + "\n")
+    rec = read_recording(path)
+    assert np.isposinf(rec.scans[2].ranges[7])
+    assert all(s.range_max < 100 for s in rec.scans)
+    scans, poses = _scans(beams=100, rmax=5.6)
+    rl = carmen_text(scans, poses, message="ROBOTLASER1", odom=False).splitlines()
+    at = next(i for i, ln in enumerate(rl) if ln.startswith("ROBOTLASER1"))
+    toks = rl[at].split()
+    toks[5] = "1e308"  # the header's maximum range
+    rl[at] = " ".join(toks)
+    path.write_text("\n".join(rl) + "\n")
+    with pytest.raises(InputError, match="maximum range 1e"):
+        read_recording(path)
+
+
 def test_carmen_beam_geometry_follows_carmens_rule():
     assert carmen_beam_geometry(181) == pytest.approx((-math.pi / 2, math.pi / 180))
     assert carmen_beam_geometry(180) == pytest.approx((-math.radians(89.5), math.pi / 180))

@@ -21,6 +21,7 @@ import numpy as np
 
 from mpcshare.errors import InputError
 from mpcshare.inputs import LIMITS, describe_size, open_input, read_input
+from mpcshare.world.params import MAX_COORDINATE
 from mpcshare.world.recordings.recording import (
     DEFAULT_PERIOD,
     Recording,
@@ -118,6 +119,19 @@ def _floats(where: str, lineno: int, toks: Sequence[str], what: str) -> list[flo
         raise InputError(where, f"line {lineno}", f"{what}: {bad!r} is not a number") from None
 
 
+def _ranges(where: str, lineno: int, toks: Sequence[str], what: str) -> np.ndarray:
+    """A line's ranges [m]; a reading beyond MAX_COORDINATE is no return (+inf).
+
+    No laser measures 100 km: a reading that large (1e308, DBL_MAX) is a writer's mark for
+    "nothing came back" in a format that cannot print inf, which REP 117 writes +inf. Read
+    as a range it became the log's largest reading, hence the scans' range_max, and every
+    layer's geometry overflowed.
+    """
+    r = np.array(_floats(where, lineno, toks, what), dtype=float)
+    r[r > MAX_COORDINATE] = np.inf
+    return r
+
+
 def _is_float(t: str) -> bool:
     try:
         float(t)
@@ -152,7 +166,7 @@ def old_laser(where: str, lineno: int, toks: list[str]) -> dict[str, Any]:
     if have > n + OLD_TAIL[1]:  # more values than ranges, pose and stamps: not this line
         raise InputError(where, f"line {lineno}", f"{kind} declares {n} ranges but has "
                          f"{have - OLD_TAIL[1]} values before its pose and stamps")
-    ranges = np.array(_floats(where, lineno, toks[2:2 + n], f"{kind} range"), dtype=float)
+    ranges = _ranges(where, lineno, toks[2:2 + n], f"{kind} range")
     pose = _floats(where, lineno, toks[2 + n:2 + n + 3], f"{kind} pose")
     check_finite_pose(where, f"line {lineno}", pose)
     amin, inc = carmen_beam_geometry(n)
@@ -178,7 +192,7 @@ def new_laser(where: str, lineno: int, toks: list[str]) -> dict[str, Any]:
     if len(body) < n + 1:
         raise InputError(where, at, f"{kind} declares {n} ranges but has "
                          f"{min(len(body), n)}")
-    ranges = np.array(_floats(where, lineno, body[:n], f"{kind} range"), dtype=float)
+    ranges = _ranges(where, lineno, body[:n], f"{kind} range")
     rest = body[n:]
     if not rest[0].isdigit():
         raise InputError(where, at, f"{kind}: the remission count {rest[0]!r} is not a count")
@@ -196,6 +210,9 @@ def new_laser(where: str, lineno: int, toks: list[str]) -> dict[str, Any]:
         rest = rest[11:]
     if not (math.isfinite(res) and res > 0):
         raise InputError(where, at, f"{kind}: angular resolution {res} is not > 0")
+    if maxr > MAX_COORDINATE:  # a header's claim, not a reading: no scanner reaches it
+        raise InputError(where, at, f"{kind}: maximum range {maxr:g} m beyond "
+                         f"{MAX_COORDINATE:g} m")
     del fov
     return {"ranges": ranges, "pose": pose, "robot": robot, "t": _timestamps(rest, lineno),
             "range_max": float(maxr) if math.isfinite(maxr) and maxr > 0 else None,
