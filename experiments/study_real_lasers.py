@@ -35,6 +35,7 @@ from typing import Any
 
 from mpcshare.markdown import dict_table
 from mpcshare.safety.faults import FAULT_KINDS
+from mpcshare.schemes import DEFAULT
 from mpcshare.sweep.study import wilson_interval
 
 HERE = Path(__file__).resolve().parent
@@ -44,9 +45,18 @@ PRESETS = ("sena-wheelchair", "leg-tracker")
 LASERS = (IDEAL, *PRESETS)
 #: The memories' support rule (``predictive.memory_support``, ``safety.protective_support``):
 #: off (every study before issue 22), and 3 cm (a lone return is checked, not remembered).
+#: "robust" adds what a heavy-tailed laser needs (issue 22's freezes on the leg-tracker
+#: preset): lone returns dropped from the check as well (a speckle filter) and a return kept
+#: beside the footprint forgotten once the beams read past it.
 VARIANTS = {"support 3 cm": ("predictive.memory_support=0.03",
                              "safety.protective_support=0.03"),
-            "no support": ()}
+            "no support": (),
+            "robust": ("predictive.memory_support=0.03", "predictive.memory_lone=drop",
+                       "predictive.memory_clear_close=true", "safety.protective_support=0.03",
+                       "safety.protective_lone=drop", "safety.protective_clear_close=true")}
+#: The schemes of the schemes study: the predictive one, the paper's with its limitation
+#: fixed, and the default scheme where it is another.
+SCHEME_SET = tuple(dict.fromkeys(("predictive", "paper-stick", DEFAULT)))
 TREMOR = "human.tremor_amplitude=0.08"
 DOOR_SET = ("human.tremor_amplitude=0.08", "human.lapse_rate=0.2", "human.lapse_duration=0.5",
             "human.route=[[1.0, 0.5], [1.0, 3.0]]", "sim.t_max=40.0")
@@ -97,7 +107,7 @@ def scheme_jobs(size: dict[str, int], scene_dir: Path) -> list[Job]:
         for sc in write_scenes(scene_dir, kind, size["scenes"], seed,
                                group_params(kind, driver), prefix=f"{kind}-{driver}"):
             out.append(("passable", sc.name, str(sc.human_path), "human", 0, (), "paper"))
-            for scheme in ("predictive", "paper-stick"):
+            for scheme in SCHEME_SET:
                 out.append(("schemes", scheme, str(sc.path), "collaborative", 0, (), scheme))
     return out
 
@@ -163,18 +173,29 @@ def tables(rows: list[dict[str, Any]]) -> str:
     return "\n".join(text)
 
 
-def main(out_dir: str | Path = "figures", quick: bool = False, workers: int = 1) -> None:
-    """Run the jobs not yet in the store, writing ``studies/real_lasers.md`` as they come."""
+def main(out_dir: str | Path = "figures", quick: bool = False, workers: int = 1,
+         variants: tuple[str, ...] = tuple(VARIANTS),
+         studies: tuple[str, ...] = ("predictive", "schemes", "faults")) -> None:
+    """Run the jobs not yet in the store, writing ``studies/real_lasers.md`` as they come.
+
+    ``variants``: the memories' variants to run (:data:`VARIANTS`); ``studies``: which of
+    the three (the rows already in the store are reported whatever these say).
+    """
     size = SIZES["quick" if quick else "full"]
     RUNS.mkdir(exist_ok=True)
     store = RUNS / ("real_lasers_quick.json" if quick else "real_lasers.json")
-    jobs = interleave(predictive_jobs(size), scheme_jobs(size, RUNS / "scenes" / "real_lasers"),
-                      fault_jobs())
+    parts = {"predictive": lambda: predictive_jobs(size),
+             "schemes": lambda: scheme_jobs(size, RUNS / "scenes" / "real_lasers"),
+             "faults": fault_jobs}
+    jobs = interleave(*(parts[name]() for name in studies))
     rows: list[dict[str, Any]] = json.loads(store.read_text()) if store.exists() else []
     done = {r["key"] for r in rows}
-    todo = [(j, laser, v) for v in VARIANTS for j in jobs
+    # the person alone in their world (passability) once, whatever the variants
+    todo = [(j, laser, v if j[0] != "passable" else "no support")
+            for v in variants for j in jobs
             for laser in (LASERS if j[0] != "passable" else (IDEAL,))
-            if (j[0] != "passable" or v == "no support") and _key(j, laser, v) not in done]
+            if j[0] != "passable" or v == variants[0]]
+    todo = [t for t in dict.fromkeys(todo) if _key(*t) not in done]
     path = Path(out_dir) / "studies" / "real_lasers.md"
     path.parent.mkdir(parents=True, exist_ok=True)
     from mpcshare.atomic import atomic_write_text
@@ -201,5 +222,8 @@ def main(out_dir: str | Path = "figures", quick: bool = False, workers: int = 1)
 
 if __name__ == "__main__":
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    workers = next((int(a.split("=")[1]) for a in sys.argv if a.startswith("--workers=")), 1)
-    main(args[0] if args else "figures", quick="--quick" in sys.argv, workers=workers)
+    opt = {a.split("=")[0]: a.split("=", 1)[1] for a in sys.argv[1:] if "=" in a}
+    main(args[0] if args else "figures", quick="--quick" in sys.argv,
+         workers=int(opt.get("--workers", 1)),
+         variants=tuple(opt.get("--variants", ",".join(VARIANTS)).split(",")),
+         studies=tuple(opt.get("--studies", "predictive,schemes,faults").split(",")))

@@ -16,12 +16,14 @@ collisions out of all, with 95 % Wilson intervals; every failed scene named. Sce
 ``runs/scenes/two-perception/``, trials in ``runs/two-perception.sqlite`` (resumable)::
 
     nice -n 10 python experiments/study_two_perception.py figures [--workers N]
-        [--set KEY=VALUE ...] [--name NAME] [--report] [--schemes A,B]
+        [--set KEY=VALUE ...] [--name NAME] [--report] [--schemes A,B] [--scenes N]
 
 ``--set`` applies to every trial (e.g. ``--set laser.preset=FILE.toml``: the same scenes with
 a fitted laser); ``--name`` writes ``studies/NAME.md`` instead (default ``two-perception``);
 ``--report`` runs nothing and reports the trials the store holds (a partial count);
-``--schemes A,B`` runs (or reports) those schemes only, into the same store.
+``--schemes A,B`` runs (or reports) those schemes only, into the same store; ``--scenes N``
+takes the first N of the 300 scenes (scene i is the same draw whatever N: a subset for a
+slower setting, e.g. a fitted laser on a shared machine).
 """
 
 from __future__ import annotations
@@ -85,12 +87,13 @@ def sweeps(scenes: list, fixed: dict[str, Any], names: tuple[str, ...]) -> list:
 
 def main(out_dir: str | Path = "figures", quick: bool = False, workers: int = WORKERS,
          overrides: tuple[str, ...] = (), name: str = NAME, run: bool = True,
-         only: tuple[str, ...] | None = None) -> dict[str, Any]:
+         only: tuple[str, ...] | None = None, scenes: int | None = None) -> dict[str, Any]:
     """Run the study; write ``studies/NAME.md`` and ``studies/NAME.png``.
 
     Quick: 2 scenes, a 20 s timeout, serially, into a temporary store and scene folder.
     ``run=False`` (``--report``): report the trials the store holds, run none. ``only``
     (``--schemes A,B``): these schemes only (the same store: a later full run skips them).
+    ``scenes`` (``--scenes N``): the first N scenes only.
     Returns ``cells`` ({(group, series): stats}, group ``all`` pooled), ``passable``,
     ``trials`` ({series: rows}), ``markdown``, ``figure``, ``report``.
     """
@@ -98,7 +101,7 @@ def main(out_dir: str | Path = "figures", quick: bool = False, workers: int = WO
     out = Path(out_dir) / "studies"
     out.mkdir(parents=True, exist_ok=True)
     names = tuple(s for s in schemes() if only is None or s in only)
-    n = 2 if quick else N_SCENES
+    n = 2 if quick else N_SCENES if scenes is None else max(1, min(N_SCENES, scenes))
     fixed: dict[str, Any] = {k.strip(): parse_value(v.strip())
                              for k, v in (o.split("=", 1) for o in overrides)}
     if quick:
@@ -177,11 +180,13 @@ def fragment(cells, trials, names, groups, passable, n, rep, timing, elapsed, qu
         fails.append(f"- `{s}` ({len(fs)}): "
                      + (", ".join(f"{sc}: {how}" for sc, how in fs) or "none") + ".")
     over = "".join(f" --set {o}" for o in overrides)
+    subset = (f"The first {n} of the {N_SCENES} scenes (`--scenes {n}`): " if n < N_SCENES
+              and not quick else "")
     lines = [
         f"## Study: two perceptions, one chair (issue 21, 4){'' if name == NAME else f' ({name})'}",
         "",
         ("QUICK setting (2 scenes, 20 s timeout): not the committed study. " if quick else "")
-        + f"{n} scenes from `mpcshare generate two-perception --seed {SEED} --count {n} "
+        + subset + f"{n} scenes from `mpcshare generate two-perception --seed {SEED} --count {n} "
         f"--tremor {TREMOR}` "
         "(`mpcshare.generate.two_perception` defaults): a laser-only box on the person's way, "
         "offset 1-10 cm so that the laser's nearer detour is toward a hazard only the person "
@@ -197,7 +202,9 @@ def fragment(cells, trials, names, groups, passable, n, rep, timing, elapsed, qu
                                                 if overrides else ""),
         "",
         timing_text(rep.total, rep.run, rep.skipped, rep.failed, *timing, elapsed)
-        + f" (`nice -n 10 python experiments/study_two_perception.py figures{over}`; scene "
+        + f" (`nice -n 10 python experiments/study_two_perception.py figures{over}"
+        f"{f' --name {name}' if name != NAME else ''}"
+        f"{f' --scenes {n}' if subset else ''}`; scene "
         f"files `runs/scenes/{NAME}/*.toml`, store `runs/{NAME}.sqlite`).",
         "",
         (f"**Partial**: {rep.run + rep.skipped} of {rep.total} trials had run when this was "
@@ -241,6 +248,8 @@ def _args(argv: list[str]) -> dict[str, Any]:
             out["run"] = False
         elif a == "--schemes":
             out["only"] = tuple(next(it).split(","))
+        elif a == "--scenes":
+            out["scenes"] = int(next(it))
         else:
             rest.append(a)
     out["overrides"] = tuple(out["overrides"])
