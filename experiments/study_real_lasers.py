@@ -9,7 +9,7 @@ smaller than the originals because the machine is shared (2 cores among many):
   person's look-ahead 1.2 m) over seeds, the doorway benchmark's layout at 0.65 m from three
   start offsets, and every fault kind from 3 s on; ``scheme = "predictive"``;
 - **schemes** (``study_schemes.py``): seeded random fields and corridors (both drivers), the
-  predictive and the paper-stick schemes, and the human alone in the person's own world
+  predictive, the paper-stick and the default schemes, and the human alone in the person's own world
   (the scene is *passable* when that reaches the goal: a collaborative timeout there is a
   freeze);
 - **faults** (``study_faults.py``): every fault kind from 3 s on, both paper scenarios,
@@ -22,6 +22,10 @@ falls, goals and freezes with 95 % Wilson intervals. Resumable: rows go to
 ``runs/real_lasers.json`` as they finish, and a rerun skips them::
 
     nohup nice -n 10 .venv/bin/python experiments/study_real_lasers.py figures &
+
+Options: ``--variants=robust`` (memories' variants, :data:`VARIANTS`; default all),
+``--studies=schemes`` (default ``predictive,schemes,faults``), ``--schemes=A,B`` (the
+schemes study's, default :data:`SCHEME_SET`), ``--workers=N`` (default 1), ``--quick``.
 """
 
 from __future__ import annotations
@@ -96,7 +100,8 @@ def fault_jobs() -> list[Job]:
     return out
 
 
-def scheme_jobs(size: dict[str, int], scene_dir: Path) -> list[Job]:
+def scheme_jobs(size: dict[str, int], scene_dir: Path,
+                schemes: tuple[str, ...] = SCHEME_SET) -> list[Job]:
     from mpcshare.sweep.scenes import write_scenes
 
     sys.path.insert(0, str(HERE))  # study_schemes' scene parameters, not a copy of them
@@ -107,7 +112,7 @@ def scheme_jobs(size: dict[str, int], scene_dir: Path) -> list[Job]:
         for sc in write_scenes(scene_dir, kind, size["scenes"], seed,
                                group_params(kind, driver), prefix=f"{kind}-{driver}"):
             out.append(("passable", sc.name, str(sc.human_path), "human", 0, (), "paper"))
-            for scheme in SCHEME_SET:
+            for scheme in schemes:
                 out.append(("schemes", scheme, str(sc.path), "collaborative", 0, (), scheme))
     return out
 
@@ -175,17 +180,19 @@ def tables(rows: list[dict[str, Any]]) -> str:
 
 def main(out_dir: str | Path = "figures", quick: bool = False, workers: int = 1,
          variants: tuple[str, ...] = tuple(VARIANTS),
-         studies: tuple[str, ...] = ("predictive", "schemes", "faults")) -> None:
+         studies: tuple[str, ...] = ("predictive", "schemes", "faults"),
+         schemes: tuple[str, ...] = SCHEME_SET) -> None:
     """Run the jobs not yet in the store, writing ``studies/real_lasers.md`` as they come.
 
     ``variants``: the memories' variants to run (:data:`VARIANTS`); ``studies``: which of
-    the three (the rows already in the store are reported whatever these say).
+    the three; ``schemes``: the schemes study's schemes (the rows already in the store are
+    reported whatever these say).
     """
     size = SIZES["quick" if quick else "full"]
     RUNS.mkdir(exist_ok=True)
     store = RUNS / ("real_lasers_quick.json" if quick else "real_lasers.json")
     parts = {"predictive": lambda: predictive_jobs(size),
-             "schemes": lambda: scheme_jobs(size, RUNS / "scenes" / "real_lasers"),
+             "schemes": lambda: scheme_jobs(size, RUNS / "scenes" / "real_lasers", schemes),
              "faults": fault_jobs}
     jobs = interleave(*(parts[name]() for name in studies))
     rows: list[dict[str, Any]] = json.loads(store.read_text()) if store.exists() else []
@@ -226,4 +233,5 @@ if __name__ == "__main__":
     main(args[0] if args else "figures", quick="--quick" in sys.argv,
          workers=int(opt.get("--workers", 1)),
          variants=tuple(opt.get("--variants", ",".join(VARIANTS)).split(",")),
-         studies=tuple(opt.get("--studies", "predictive,schemes,faults").split(",")))
+         studies=tuple(opt.get("--studies", "predictive,schemes,faults").split(",")),
+         schemes=tuple(opt.get("--schemes", ",".join(SCHEME_SET)).split(",")))
