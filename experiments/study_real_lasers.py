@@ -222,7 +222,11 @@ def main(out_dir: str | Path = "figures", quick: bool = False, workers: int = 1,
                     f"presets {', '.join(PRESETS)}. Freeze: a timeout "
                     "(schemes: a timeout where the person alone reaches the goal in their own "
                     "world); a safe stop after an injected fault is not one. Memories: the "
-                    "support rule off (as every study before) or 3 cm.\n"]
+                    "support rule off (as every study before), 3 cm, or robust (3 cm, lone "
+                    "returns dropped from the check, a return kept beside the footprint "
+                    "forgotten once the beams read past it). The rows of the first two were "
+                    "run before the predictive memory stopped taking in the supervisor's "
+                    "blocked scan (issue 22's second session); the robust rows after it.\n"]
             atomic_write_text(path, "\n".join(head) + "\n" + tables(rows) + "\n")
             print(f"{i + 1}/{len(todo)} {key[:70]} {span:.0f} s", flush=True)
 
