@@ -120,7 +120,9 @@ class RunSpec:
         sc = self.scenario
         if not isinstance(sc, Scenario):
             sc = load_scenario(sc, overrides)
-        elif overrides:
+        elif overrides or (not sc._schemed and settings_of(sc.scheme)):
+            # (a scenario validated in memory has not had its scheme's settings, e.g. a
+            # generated scene, which names the default: they apply as to a file's)
             doc = apply_overrides(_document(sc), settings_of(scheme_of(_document(sc),
                                                                        overrides)))
             doc = apply_overrides(doc, overrides)
@@ -222,4 +224,5 @@ def _validated(doc: dict[str, Any], source: str, file: str | None) -> Scenario:
         err = validation_to_input_error(source, e, doc)
         raise InputError(file or source, err.key, err.message) from None
     sc._source = source
+    sc._schemed = True
     return sc

@@ -134,6 +134,10 @@ class Scenario(BaseModel):
     faults: list[FaultSpec] = Field(default_factory=list, max_length=MAX_FAULTS)
 
     _source: str = PrivateAttr(default="<memory>")
+    #: Whether the scheme's settings are in it (:func:`load_scenario` applies them; a
+    #: scenario validated from a document in memory gets them when it is run, by
+    #: :meth:`mpcshare.runspec.RunSpec.load`).
+    _schemed: bool = PrivateAttr(default=False)
 
     @model_validator(mode="after")
     def _numbers_finite(self) -> Scenario:
@@ -516,6 +520,7 @@ def load_scenario(
         raise InputError("--set", override_error_key(e.key, doc, overrides), e.message) \
             from None
     sc._source = str(path)
+    sc._schemed = True
     return sc
 
 

@@ -22,6 +22,11 @@ sequencer the loop steps in collaborative mode:
     The paper's layers with the fix of its limitation (sec. 2.4, fig. 9): VFH+ with its
     human-direction term, read from where the stick points
     (``experiments/fig9_limitation.py``).
+``collaborative``
+    The default. The predictive layers yielding to the person (issue 21,
+    :mod:`mpcshare.collaborative`): the ANM's detour on the free side nearest the stick,
+    never on a side the person steered away from; a safety filter round U_h where it has
+    none.
 
 In modes ``human`` and ``anm`` (the agents alone) every scheme steps the paper's layers:
 there is nothing to share.
@@ -75,7 +80,7 @@ SCHEMES: dict[str, Scheme] = {
 }
 
 #: The scheme of a scenario that names none.
-DEFAULT = "predictive"
+DEFAULT = "collaborative"
 
 
 def scheme_names() -> list[str]:

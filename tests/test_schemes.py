@@ -23,10 +23,28 @@ def test_the_paper_scenarios_declare_the_paper_scheme():
             assert load_scenario(name).scheme == "paper"
 
 
-def test_a_scenario_that_names_none_runs_the_default_predictive_scheme():
+def test_a_scenario_that_names_none_runs_the_default_collaborative_scheme():
     sc = scenario_from_dict({"name": "x", "goal": [1.0, 0.0, 0.0]})
-    assert sc.scheme == DEFAULT == "predictive"
-    assert {"paper", "predictive", "paper-stick"} <= set(scheme_names())
+    assert sc.scheme == DEFAULT == "collaborative"
+    assert {"paper", "predictive", "paper-stick", "collaborative"} <= set(scheme_names())
+
+
+def test_a_scenario_in_memory_that_names_none_runs_with_the_default_schemes_settings():
+    """A document validated in memory (a generated scene) gets the default's keys when run.
+
+    Fails if RunSpec.load applies a scheme's settings only with overrides (the scenario
+    would say ``collaborative`` and run the predictive layers without yielding).
+    """
+    from mpcshare.collaborative import CollaborativeLayer
+    from mpcshare.runspec import RunSpec
+
+    sc = scenario_from_dict({"name": "x", "goal": [1.0, 0.0, 0.0]})
+    run = RunSpec(sc).load()
+    assert run.scheme == "collaborative" and run.predictive.yield_person
+    assert isinstance(RunSpec(sc).make_loop().predictive, CollaborativeLayer)
+    # naming another scheme leaves its keys as they are
+    old = RunSpec(sc, scheme="predictive").load()
+    assert old.scheme == "predictive" and not old.predictive.yield_person
 
 
 def test_a_scheme_sets_its_keys_over_the_file_and_under_set():

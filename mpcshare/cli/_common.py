@@ -27,7 +27,7 @@ def add_run_args(p: argparse.ArgumentParser) -> None:
                    help="seeds the laser's noise and the human model (default: 0)")
     p.add_argument("--scheme", default=None,
                    help="shared-control scheme (see `mpcshare scenarios --schemes`; "
-                        "default: the scenario's, else predictive)")
+                        "default: the scenario's, else collaborative)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario value by dotted key (repeatable; default: none)")
 
