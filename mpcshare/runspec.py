@@ -37,10 +37,11 @@ from mpcshare.scenario import (
     apply_overrides,
     load_scenario,
     override_error_key,
+    scheme_items,
     validate_scenario,
     validation_to_input_error,
 )
-from mpcshare.schemes import SCHEMES, get_scheme, scheme_of, settings_of
+from mpcshare.schemes import SCHEMES, get_scheme
 from mpcshare.sequencer import BackendNotFound
 
 __all__ = ["RunSpec"]
@@ -120,11 +121,8 @@ class RunSpec:
         sc = self.scenario
         if not isinstance(sc, Scenario):
             sc = load_scenario(sc, overrides)
-        elif overrides or (not sc._schemed and settings_of(sc.scheme)):
-            # (a scenario validated in memory has not had its scheme's settings, e.g. a
-            # generated scene, which names the default: they apply as to a file's)
-            doc = apply_overrides(_document(sc), settings_of(scheme_of(_document(sc),
-                                                                       overrides)))
+        elif overrides:
+            doc = apply_overrides(_document(sc), scheme_items(_document(sc), overrides))
             doc = apply_overrides(doc, overrides)
             try:
                 sc = _validated(doc, sc.source, "--set")
@@ -224,5 +222,4 @@ def _validated(doc: dict[str, Any], source: str, file: str | None) -> Scenario:
         err = validation_to_input_error(source, e, doc)
         raise InputError(file or source, err.key, err.message) from None
     sc._source = source
-    sc._schemed = True
     return sc

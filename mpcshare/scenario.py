@@ -134,10 +134,6 @@ class Scenario(BaseModel):
     faults: list[FaultSpec] = Field(default_factory=list, max_length=MAX_FAULTS)
 
     _source: str = PrivateAttr(default="<memory>")
-    #: Whether the scheme's settings are in it (:func:`load_scenario` applies them; a
-    #: scenario validated from a document in memory gets them when it is run, by
-    #: :meth:`mpcshare.runspec.RunSpec.load`).
-    _schemed: bool = PrivateAttr(default=False)
 
     @model_validator(mode="after")
     def _numbers_finite(self) -> Scenario:
@@ -481,7 +477,17 @@ def _long_list(node: Any, prefix: str) -> tuple[str, str] | None:
 
 
 def scenario_from_dict(doc: dict[str, Any], source: str = "<memory>") -> Scenario:
-    """Validate a scenario document; errors name ``source`` and the dotted key."""
+    """Validate a scenario document; errors name ``source`` and the dotted key.
+
+    Its scheme (the document's ``scheme``, or the default) sets its keys over the
+    document's own values, as :func:`load_scenario` does for a file.
+    """
+    settings = scheme_items(doc) if isinstance(doc, dict) else ()
+    if settings:
+        try:
+            doc = apply_overrides(doc, settings)
+        except InputError:
+            pass  # a key's table is no table: validating the document says where
     sc = _validate(doc, source)
     sc._source = source
     return sc
@@ -510,9 +516,9 @@ def load_scenario(
     """
     path = resolve_scenario_path(name_or_path)
     doc, base = _read_scenario(str(path), _read_bytes(path))
-    settings = settings_of(scheme_of(doc, overrides))
-    if not overrides and not settings:
-        return base  # the file's own errors name the file
+    if not overrides:
+        return base  # the file's own errors name the file (its scheme's keys are in)
+    settings = scheme_items(doc, overrides)
     doc = apply_overrides(apply_overrides(doc, settings), overrides)
     try:
         sc = _validate(doc, str(path))
@@ -520,8 +526,38 @@ def load_scenario(
         raise InputError("--set", override_error_key(e.key, doc, overrides), e.message) \
             from None
     sc._source = str(path)
-    sc._schemed = True
     return sc
+
+
+def scheme_items(doc: dict[str, Any], overrides: list[str] | tuple[str, ...] = ()
+                 ) -> tuple[str, ...]:
+    """The ``KEY=VALUE`` items the scheme a document runs sets (file < scheme < ``--set``).
+
+    The scheme's settings (:func:`mpcshare.schemes.scheme_of`: the last ``scheme=``
+    override, the document's key, or the default). Where an override switches the
+    document from one scheme to another, the old scheme's keys that the new one does not
+    set go back to their defaults first: a scene written under the collaborative scheme
+    (``predictive.yield_person = true``) runs the predictive one as it is when asked to.
+    """
+    new = scheme_of(doc, overrides)
+    old = doc.get("scheme", DEFAULT_SCHEME)
+    items: list[str] = []
+    if old != new:
+        mine = {item.partition("=")[0].strip() for item in settings_of(new)}
+        for item in settings_of(old):
+            key = item.partition("=")[0].strip()
+            if key not in mine:
+                items.append(f"{key}={json.dumps(_default_of(key))}")
+    return (*items, *settings_of(new))
+
+
+def _default_of(key: str) -> Any:
+    """The default value of a dotted scenario key (one a scheme sets)."""
+    first, *rest = key.split(".")
+    value = Scenario.model_fields[first].default
+    for part in rest:
+        value = getattr(value, part)
+    return value
 
 
 def scenario_to_dict(sc: Scenario) -> dict[str, Any]:

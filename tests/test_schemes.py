@@ -7,6 +7,7 @@ import json
 import math
 import subprocess
 import sys
+import tomllib
 
 import pytest
 
@@ -29,22 +30,32 @@ def test_a_scenario_that_names_none_runs_the_default_collaborative_scheme():
     assert {"paper", "predictive", "paper-stick", "collaborative"} <= set(scheme_names())
 
 
-def test_a_scenario_in_memory_that_names_none_runs_with_the_default_schemes_settings():
-    """A document validated in memory (a generated scene) gets the default's keys when run.
+def test_a_scene_in_memory_has_its_schemes_keys_and_switching_scheme_undoes_them():
+    """A document validated in memory (a generated scene) gets its scheme's keys, as a file.
 
-    Fails if RunSpec.load applies a scheme's settings only with overrides (the scenario
-    would say ``collaborative`` and run the predictive layers without yielding).
+    Fails if scenario_from_dict does not apply the scheme's settings (the scene would say
+    ``collaborative`` and run the predictive layers without yielding, and would not equal
+    its own file loaded back), or if switching scheme keeps the old one's keys (a scene
+    written under the collaborative scheme would run it under the name ``predictive``).
     """
     from mpcshare.collaborative import CollaborativeLayer
     from mpcshare.runspec import RunSpec
+    from mpcshare.scenario import scenario_to_toml
 
     sc = scenario_from_dict({"name": "x", "goal": [1.0, 0.0, 0.0]})
-    run = RunSpec(sc).load()
-    assert run.scheme == "collaborative" and run.predictive.yield_person
+    assert sc.scheme == "collaborative" and sc.predictive.yield_person
+    assert sc.predictive.anm_search == 0.0
     assert isinstance(RunSpec(sc).make_loop().predictive, CollaborativeLayer)
-    # naming another scheme leaves its keys as they are
     old = RunSpec(sc, scheme="predictive").load()
     assert old.scheme == "predictive" and not old.predictive.yield_person
+    assert old.predictive.anm_search == type(old.predictive)().anm_search
+    assert type(RunSpec(sc, scheme="predictive").make_loop().predictive) is PredictiveLayer
+    again = RunSpec(old, scheme="collaborative").load()
+    assert again.model_dump() == sc.model_dump()
+    # the same through a file written from the scene
+    doc = tomllib.loads(scenario_to_toml(sc))
+    assert scenario_from_dict(doc).model_dump() == sc.model_dump()
+
 
 
 def test_a_scheme_sets_its_keys_over_the_file_and_under_set():
