@@ -12,10 +12,14 @@ beside the human alone (mode ``human``: alpha = 0) as the reference. Outcomes
 (:mod:`mpcshare.sweep.buildings`): success, collision, fall, freeze (5 s standing still away
 from the goal), timeout, mean |U - U_h|, alpha's total variation, with Wilson intervals.
 
-    nice -n 10 python experiments/study_buildings.py figures
+    nice -n 10 python experiments/study_buildings.py figures [--workers=N] [--report]
+        [--schemes=A,B]
 
 writes ``figures/studies/buildings.md`` and ``figures/studies/buildings_<building>.png``.
-Without ``../shared/realdata`` it says so in one line and writes nothing.
+Without ``../shared/realdata`` it says so in one line and writes nothing. ``--report`` runs
+nothing and reports the trials the store holds; ``--schemes=A,B`` runs those schemes only
+(the person alone runs beside them), into the same store; ``--workers=N`` (default 2). Each
+result records the git revision it ran on (``git_rev``, ``git_dirty``).
 """
 
 from __future__ import annotations
@@ -94,11 +98,13 @@ def building_map(name: str, log: Path) -> Path:
     return out
 
 
-def jobs_for(name: str, map_yaml: Path, n: int) -> tuple[list[dict[str, Any]], list]:
+def jobs_for(name: str, map_yaml: Path, n: int,
+             only: tuple[str, ...] | None = None) -> tuple[list[dict[str, Any]], list]:
     """The trials of one building: every scheme and the human alone on each seeded pair.
 
     Each pair runs as drawn and with a box and a hazard placed on its route (groups ending
     in :data:`HAZARDS`; the person alone also in their own world, without the box).
+    ``only``: these schemes only (the person alone runs beside them).
     """
     base = tomllib.loads(builtin_scenarios()[BASE].read_text())
     base.pop("obstacles", None)
@@ -125,7 +131,7 @@ def jobs_for(name: str, map_yaml: Path, n: int) -> tuple[list[dict[str, Any]], l
             own = dict(hdoc, obstacles=[*doc["obstacles"], placed["obstacles"][1]])
             variants.append((HAZARDS, hdoc, own))
         for suffix, d, own in variants:
-            for scheme in schemes():
+            for scheme in (s for s in schemes() if only is None or s in only):
                 jobs.append({"doc": dict(d, scheme=scheme), "mode": "collaborative",
                              "group": f"{scheme} scheme{suffix}", **label})
             jobs.append({"doc": d, "mode": "human", "group": f"human alone{suffix}", **label})
@@ -151,11 +157,16 @@ def _key(job: dict[str, Any]) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()[:20]
 
 
-def run_cached(jobs: list[dict[str, Any]], store: Path, run: bool = True) -> list[dict[str, Any]]:
+def run_cached(jobs: list[dict[str, Any]], store: Path, run: bool = True,
+               workers: int = WORKERS) -> list[dict[str, Any]]:
     """Run the jobs not in ``store`` (one JSON line per finished trial), in a pool; resumable.
 
-    ``run=False``: run nothing, return the jobs the store holds (a partial report).
+    ``run=False``: run nothing, return the jobs the store holds (a partial report). Each new
+    line records the git revision it ran on (``git_rev``, ``git_dirty``).
     """
+    from mpcshare.sweep.store import provenance
+
+    prov = provenance()
     done: dict[str, dict[str, Any]] = {}
     if store.exists():
         for line in store.read_text().splitlines():
@@ -167,11 +178,12 @@ def run_cached(jobs: list[dict[str, Any]], store: Path, run: bool = True) -> lis
     from tqdm import tqdm
 
     store.parent.mkdir(parents=True, exist_ok=True)
-    with cf.ProcessPoolExecutor(WORKERS, mp_context=ctx) as pool, open(store, "a") as f:
+    with cf.ProcessPoolExecutor(workers, mp_context=ctx) as pool, open(store, "a") as f:
         futs = {pool.submit(run_building_trial, j): _key(j) for j in todo}
         for fut in tqdm(cf.as_completed(futs), total=len(futs), desc=NAME,
                         disable=not sys.stderr.isatty()):
-            r = dict(fut.result(), key=futs[fut])
+            r = dict(fut.result(), key=futs[fut], git_rev=prov.git_rev,
+                     git_dirty=prov.git_dirty)
             done[r["key"]] = r
             f.write(json.dumps(r, default=str) + "\n")
             f.flush()
@@ -183,11 +195,12 @@ def _ci(s: dict[str, Any], key: str) -> str:
     return f"{s[key]}/{s['n']} ({100 * lo:.0f}-{100 * hi:.0f} %)"
 
 
-def main(out_dir: str | Path = "figures", quick: bool = False,
-         run: bool = True) -> dict[str, Any] | None:
+def main(out_dir: str | Path = "figures", quick: bool = False, run: bool = True,
+         workers: int = WORKERS, only: tuple[str, ...] | None = None) -> dict[str, Any] | None:
     """Run the study; return its groups, or None when the recordings are absent.
 
     ``run=False`` (``--report``): write the report from the trials the store holds.
+    ``only`` (``--schemes=A,B``): these schemes only, beside the person alone.
     """
     t0 = time.perf_counter()
     if not REALDATA.is_dir():
@@ -200,9 +213,9 @@ def main(out_dir: str | Path = "figures", quick: bool = False,
     maps, jobs = {}, []
     for name, log in BUILDINGS.items():
         maps[name] = building_map(name, REALDATA / log)
-        jobs += jobs_for(name, maps[name], n)[0]
+        jobs += jobs_for(name, maps[name], n, only)[0]
     results = run_cached(jobs, RUNS / ("results-quick.jsonl" if quick else "results.jsonl"),
-                         run=run)
+                         run=run, workers=workers)
     groups = list(dict.fromkeys(r["group"] for r in results))
     rows, stats = [], {}
     for name in BUILDINGS:
@@ -340,4 +353,8 @@ def hazard_section(results: list[dict[str, Any]], planned: int, quick: bool) -> 
 if __name__ == "__main__":
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
     main(args[0] if args else "figures", quick="--quick" in sys.argv,
-         run="--report" not in sys.argv)
+         run="--report" not in sys.argv,
+         workers=next((int(a.split("=")[1]) for a in sys.argv if a.startswith("--workers=")),
+                      WORKERS),
+         only=next((tuple(a.split("=", 1)[1].split(",")) for a in sys.argv
+                    if a.startswith("--schemes=")), None))

@@ -11,10 +11,16 @@ alone does not fall is one the assistance caused. Trials in ``runs/limitation.sq
 (resumable)::
 
     nice -n 10 python experiments/study_limitation.py figures [--workers=N] [--report]
+        [--schemes=A,B]
+
+``--report`` runs nothing and reports the trials the store holds (a partial count);
+``--schemes=A,B`` runs (or reports) those schemes only, beside the person alone, into the
+same store (a later full run skips them).
 """
 
 from __future__ import annotations
 
+import json
 import sys
 import tempfile
 import time
@@ -30,6 +36,7 @@ from mpcshare.sweep import spec_from_dict
 from mpcshare.sweep.scenes import run_sweeps
 from mpcshare.sweep.study import store_timing, timing_text
 from mpcshare.sweep.two_perception import paired_falls
+from mpcshare.toml_writer import toml_value
 
 NAME = "limitation"
 HERE = Path(__file__).resolve().parent
@@ -42,8 +49,9 @@ QUICK_DRAWS = 2
 TARGET_GOAL = 0.95
 
 
-def specs(scene_dir: Path, quick: bool) -> dict[str, Any]:
-    """The Monte Carlo spec per series: each scheme, the person alone in both worlds."""
+def specs(scene_dir: Path, quick: bool,
+          only: tuple[str, ...] | None = None) -> dict[str, Any]:
+    """The Monte Carlo spec per series: each scheme (of ``only``), the person alone twice."""
     doc = read_toml(MC_SPEC)
     if quick:
         for r in doc["random"].values():
@@ -54,7 +62,8 @@ def specs(scene_dir: Path, quick: bool) -> dict[str, Any]:
     if not own.is_file() or own.read_text() != text:
         atomic_write_text(own, text)
     out = {s: spec_from_dict({**doc, "set": [f"scheme={s}"]}, str(MC_SPEC), MC_SPEC.parent)
-           for s in dict.fromkeys(SCHEMES) if s in scheme_names()}
+           for s in dict.fromkeys(SCHEMES) if s in scheme_names()
+           and (only is None or s in only)}
     out["human alone"] = spec_from_dict({**doc, "modes": ["human"]}, str(MC_SPEC),
                                         MC_SPEC.parent)
     out["human alone, own world"] = spec_from_dict(
@@ -72,28 +81,32 @@ def run_order(sweeps: dict[str, Any]) -> list[Any]:
 
 
 def main(out_dir: str | Path = "figures", quick: bool = False,
-         workers: int = WORKERS, run: bool = True) -> dict[str, Any]:
+         workers: int = WORKERS, run: bool = True,
+         only: tuple[str, ...] | None = None) -> dict[str, Any]:
     """Run the study; write ``studies/limitation.md``. Quick: 2 draws, a temporary store.
 
     ``run=False`` (``--report``): report the trials the store holds (a partial count).
+    ``only`` (``--schemes=A,B``): these schemes only, beside the person alone.
     """
     t0 = time.perf_counter()
     out = Path(out_dir) / "studies"
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(tmp) if quick else RUNS
-        sweeps = specs(base / "scenes" / NAME, quick)
+        sweeps = specs(base / "scenes" / NAME, quick, only)
         rows, rep = run_sweeps(run_order(sweeps), base / f"{NAME}.sqlite",
                                1 if quick else workers, run=run)
         timing = store_timing(rows)
     got = {r["trial_key"]: r for r in rows}
     series = {name: [{**got[t.key], "seed": t.seed} for t in sw.trials() if t.key in got]
               for name, sw in sweeps.items()}
+    series = {name: rows for name, rows in series.items() if rows or name.startswith("human")}
     alone = {t["seed"]: t for t in series["human alone, own world"]}
     cells = {name: paired_falls(ts, alone) for name, ts in series.items()}
     md = out / f"{NAME}.md"
-    atomic_write_text(md, fragment(cells, max(c["n"] for c in cells.values()), rep, timing,
-                                   time.perf_counter() - t0, quick))
+    text = fragment(cells, max(c["n"] for c in cells.values()), rep, timing,
+                    time.perf_counter() - t0, quick) + failed_draws(series)
+    atomic_write_text(md, text)
     return {"cells": cells, "markdown": md, "report": rep}
 
 
@@ -151,9 +164,41 @@ def fragment(cells: dict, n: int, rep: Any, timing: tuple[float, int], elapsed: 
     return "\n".join(lines) + "\n"
 
 
+def rerun_command(row: dict[str, Any], mode: str = "collaborative") -> str:
+    """The one ``mpcshare run`` command that runs a stored draw again (its overrides)."""
+    params = json.loads(row["params"] or "{}")
+    sets = " ".join(f"--set '{k}={toml_value(v)}'" for k, v in sorted(params.items()))
+    scenario = "paper-limitation" if row["scenario"] == "paper-limitation" else (
+        f"runs/scenes/{NAME}/{Path(row['scenario']).name}")
+    return (f"mpcshare run {scenario}{'' if mode == 'collaborative' else ' --mode ' + mode} "
+            f"--seed {row['seed']} {sets} --out DIR")
+
+
+def failed_draws(series: dict[str, list[dict[str, Any]]]) -> str:
+    """Every draw a scheme did not bring to E, named, with its rerun command.
+
+    Commands for schemes with at most 20 such draws; the others' draws are named (their
+    overrides are in the store).
+    """
+    lines = ["", "Draws a scheme did not bring to E:", ""]
+    for name, rows in series.items():
+        if name.startswith("human"):
+            continue
+        bad = sorted((r for r in rows if r["termination"] != "goal"), key=lambda r: r["seed"])
+        lines.append(f"- `{name}` ({len(bad)} of {len(rows)}): "
+                     + (", ".join(f"draw {r['seed']}: {r['termination']}"
+                                  + (f" ({r['hit']})" if r.get("hit") else "") for r in bad)
+                        or "none") + ".")
+        if 0 < len(bad) <= 20:
+            lines += [f"  - draw {r['seed']}: `{rerun_command(r)}`" for r in bad]
+    return "\n".join(lines) + "\n"
+
+
 if __name__ == "__main__":
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
     workers = next((int(a.split("=")[1]) for a in sys.argv if a.startswith("--workers=")),
                    WORKERS)
+    only = next((tuple(a.split("=", 1)[1].split(",")) for a in sys.argv
+                 if a.startswith("--schemes=")), None)
     main(args[0] if args else "figures", quick="--quick" in sys.argv, workers=workers,
-         run="--report" not in sys.argv)
+         run="--report" not in sys.argv, only=only)

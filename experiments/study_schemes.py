@@ -19,7 +19,12 @@ The scenes are written as scenario files into ``runs/scenes/schemes/`` (any tria
 again by hand: ``mpcshare run runs/scenes/schemes/field-straight-3.toml``), the trials into
 ``runs/schemes.sqlite`` (resumable: run it again and only the missing trials run)::
 
-    python experiments/study_schemes.py figures
+    nice -n 10 python experiments/study_schemes.py figures [--workers=N] [--report]
+        [--schemes=A,B]
+
+``--report`` runs nothing and reports the trials the store holds (a partial count);
+``--schemes=A,B`` runs (or reports) those schemes only, beside the person alone, into the
+same store (a later full run skips them).
 """
 
 from __future__ import annotations
@@ -105,7 +110,8 @@ def _label(group: str) -> str:
     return group.replace("-", ", ")
 
 
-def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]:
+def main(out_dir: str | Path = "figures", quick: bool = False, workers: int = WORKERS,
+         run: bool = True, only: tuple[str, ...] | None = None) -> dict[str, Any]:
     """Run the study and write ``studies/schemes.md`` and ``studies/schemes.png``.
 
     Parameters
@@ -115,6 +121,12 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     quick : bool
         One scene per group, a 20 s timeout, serially, into a temporary store and scene
         folder (for the tests).
+    workers : int
+        Worker processes (1: serially, here).
+    run : bool
+        False (``--report``): run nothing, report the trials the store holds.
+    only : tuple of str, optional
+        ``--schemes=A,B``: these schemes only (the person alone runs beside them).
 
     Returns
     -------
@@ -125,7 +137,7 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     t0 = time.perf_counter()
     out = Path(out_dir) / "studies"
     out.mkdir(parents=True, exist_ok=True)
-    schemes = available_schemes()
+    schemes = tuple(s for s in available_schemes() if only is None or s in only)
     n_scenes = 1 if quick else N_SCENES
     fixed = {"sim.t_max": 20.0} if quick else {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -136,7 +148,7 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
             scenes += write_scenes(scene_dir, kind, n_scenes, seed, group_params(kind, driver),
                                    prefix=f"{kind}-{driver}")
         sweeps = [sw for s in scenes for sw in scene_sweeps(s, schemes, fixed)]
-        rows, rep = run_sweeps(sweeps, store, 1 if quick else WORKERS)
+        rows, rep = run_sweeps(sweeps, store, 1 if quick else workers, run=run)
         timing = store_timing(rows)
     got = classify(rows, scenes)
     passable, trials = got["passable"], got["trials"]
@@ -161,8 +173,9 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     png = out / f"{NAME}.png"
     plotting.save_figure(fig, png)
     md = out / f"{NAME}.md"
-    atomic_write_text(md, fragment(cells, trials, schemes, groups, passable, n_scenes, rep,
-                                   timing, time.perf_counter() - t0, quick))
+    text = fragment(cells, trials, schemes, groups, passable, n_scenes, rep, timing,
+                    time.perf_counter() - t0, quick)
+    atomic_write_text(md, text + targets(cells, trials, schemes))
     return {"cells": cells, "schemes": schemes, "passable": passable, "markdown": md,
             "figure": png, "report": rep}
 
@@ -313,5 +326,52 @@ def fragment(cells: dict, trials: dict, schemes: tuple[str, ...], groups: list[s
     return "\n".join(lines) + "\n"
 
 
+def person_only_hits(trials: dict, scheme: str) -> list[str]:
+    """A scheme's collisions with person-only obstacles on routes the person steers round.
+
+    Routes the person steers round: the ``route`` groups; person-only: the generator's
+    ``human_`` ids (a hole or a box under the scan plane). Each as ``scene (id)``.
+    """
+    return [f"{t['scene']} ({t['hit']})" for (g, s), v in sorted(trials.items())
+            if s == scheme and g.endswith("-route") for t in v
+            if t["termination"] == "collision" and str(t.get("hit") or "").startswith("human_")]
+
+
+def targets(cells: dict, trials: dict, schemes: tuple[str, ...]) -> str:
+    """The issue's targets (issue 21) for the default scheme, measured: met or NOT met."""
+    from mpcshare.schemes import DEFAULT
+
+    if DEFAULT not in schemes or not cells[("all", DEFAULT)]["n"]:
+        return f"\nTargets, `{DEFAULT}` (the default scheme): not run.\n"
+    c = cells[("all", DEFAULT)]
+    hits = person_only_hits(trials, DEFAULT)
+    fr, goal = c["freeze"], c["success"]
+    rows = [["0 collisions with person-only obstacles on routes the person steers round",
+             f"{len(hits)}" + (f": {', '.join(hits)}" if hits else ""),
+             "met" if not hits else "NOT met"],
+            ["freezes <= 1 % (at most 1 of 160)", _rate(fr),
+             "met" if fr["k"] <= 0.01 * N_SCENES * len(GROUPS) else "NOT met"],
+            ["goal >= 157/160", _rate(goal),
+             "met" if goal["k"] >= 157 * c["n"] / 160 else "NOT met"]]
+    if "paper" in schemes and cells[("all", "paper")]["n"]:
+        mine = float(np.mean(c["intervention_mm"]))
+        paper = float(np.mean(cells[("all", "paper")]["intervention_mm"]))
+        rows.append(["mean intervention no more than the paper scheme's",
+                     f"{mine:.3g} mm vs paper's {paper:.3g} mm ({mine / paper:.2f}x)",
+                     "met" if mine <= paper else "NOT met"])
+    n = c["n"]
+    return "\n".join(["", f"Targets, `{DEFAULT}` (the default scheme; issue 21), "
+                       f"{n} of {N_SCENES * len(GROUPS)} scenes"
+                       + ("" if n == N_SCENES * len(GROUPS) else " (**partial**)") + ":", "",
+                       md_table(["target", "measured", ""], rows), ""])
+
+
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else "figures")
+    argv = sys.argv[1:]
+    pos = [a for a in argv if not a.startswith("--")]
+    main(pos[0] if pos else "figures", quick="--quick" in argv,
+         workers=next((int(a.split("=")[1]) for a in argv if a.startswith("--workers=")),
+                      WORKERS),
+         run="--report" not in argv,
+         only=next((tuple(a.split("=", 1)[1].split(",")) for a in argv
+                    if a.startswith("--schemes=")), None))
