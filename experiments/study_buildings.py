@@ -247,6 +247,10 @@ def main(out_dir: str | Path = "figures", quick: bool = False, run: bool = True,
     route_m = [j["route_m"] for j in jobs if j["group"] == "human alone"]
     text = fragment(rows, groups, stats, n, len(results), elapsed, route_m, quick)
     text += hazard_section(results, len(jobs), quick)
+    from mpcshare.sweep.study import revisions_text
+
+    text += ("\nCode revisions of the results (git_rev): "
+             + revisions_text(results, lambda r: r["group"]) + ".\n")
     atomic_write_text(out / f"{NAME}.md", text)
     return {"stats": stats, "results": results}
 

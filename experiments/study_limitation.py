@@ -34,7 +34,7 @@ from mpcshare.scenario import load_scenario, read_toml, scenario_to_toml
 from mpcshare.schemes import DEFAULT, scheme_names
 from mpcshare.sweep import spec_from_dict
 from mpcshare.sweep.scenes import run_sweeps
-from mpcshare.sweep.study import store_timing, timing_text
+from mpcshare.sweep.study import revisions_text, store_timing, timing_text
 from mpcshare.sweep.two_perception import paired_falls
 from mpcshare.toml_writer import toml_value
 
@@ -106,6 +106,9 @@ def main(out_dir: str | Path = "figures", quick: bool = False,
     md = out / f"{NAME}.md"
     text = fragment(cells, max(c["n"] for c in cells.values()), rep, timing,
                     time.perf_counter() - t0, quick) + failed_draws(series)
+    labelled = [{**r, "series": name} for name, ts in series.items() for r in ts]
+    text += ("\nCode revisions of the rows (git_rev): "
+             + revisions_text(labelled, lambda r: r["series"]) + ".\n")
     atomic_write_text(md, text)
     return {"cells": cells, "markdown": md, "report": rep}
 

@@ -44,7 +44,7 @@ from mpcshare.generate import CorridorParams, FieldParams, SceneParams
 from mpcshare.scenario import Scenario
 from mpcshare.sweep.cells import scheme_cell
 from mpcshare.sweep.scenes import SceneFile, run_sweeps, scene_sweep, write_scenes
-from mpcshare.sweep.study import md_table, store_timing, timing_text
+from mpcshare.sweep.study import md_table, revisions_text, store_timing, timing_text
 
 NAME = "schemes"
 HERE = Path(__file__).resolve().parent
@@ -175,7 +175,11 @@ def main(out_dir: str | Path = "figures", quick: bool = False, workers: int = WO
     md = out / f"{NAME}.md"
     text = fragment(cells, trials, schemes, groups, passable, n_scenes, rep, timing,
                     time.perf_counter() - t0, quick)
-    atomic_write_text(md, text + targets(cells, trials, schemes))
+    text += targets(cells, trials, schemes)
+    text += ("\nCode revisions of the rows (git_rev): " + revisions_text(
+        rows, lambda r: ("human alone, own world" if "-human-world" in r["scenario"] else HUMAN)
+        if r["mode"] == "human" else str(r.get("scheme"))) + ".\n")
+    atomic_write_text(md, text)
     return {"cells": cells, "schemes": schemes, "passable": passable, "markdown": md,
             "figure": png, "report": rep}
 

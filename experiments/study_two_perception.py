@@ -41,7 +41,7 @@ from mpcshare.markdown import md_table
 from mpcshare.scenario import load_scenario, parse_value
 from mpcshare.schemes import DEFAULT, scheme_names
 from mpcshare.sweep.scenes import run_sweeps, scene_sweep, write_scenes
-from mpcshare.sweep.study import store_timing, timing_text
+from mpcshare.sweep.study import revisions_text, store_timing, timing_text
 from mpcshare.sweep.two_perception import (
     HUMAN,
     OUTCOMES,
@@ -137,9 +137,20 @@ def main(out_dir: str | Path = "figures", quick: bool = False, workers: int = WO
     from mpcshare.atomic import atomic_write_text
 
     atomic_write_text(md, fragment(cells, trials, names, groups, passable, n, rep, timing,
-                                   time.perf_counter() - t0, quick, overrides, name))
+                                   time.perf_counter() - t0, quick, overrides, name)
+                      + revisions(rows))
     return {"cells": cells, "passable": passable, "trials": trials, "markdown": md,
             "figure": png, "report": rep, "schemes": names}
+
+
+def revisions(rows: list[dict[str, Any]]) -> str:
+    """The code revisions the store's rows ran on, per series (a line of the fragment)."""
+    def series(r: dict[str, Any]) -> str:
+        if r["mode"] == "human":
+            return "human alone, own world" if "-human-world" in r["scenario"] else "human alone"
+        return str(r.get("scheme"))
+
+    return f"Code revisions of the rows (git_rev): {revisions_text(rows, series)}.\n"
 
 
 def _rate(c: dict[str, Any]) -> str:

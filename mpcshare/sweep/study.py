@@ -35,7 +35,7 @@ from mpcshare.sweep.trialfn import trial_fn_name
 
 __all__ = [
     "Study", "by_trial", "fmt_value", "from_json", "group_rows", "md_table", "narrow",
-    "run_study_sweep", "store_timing", "timing_text", "wilson_interval",
+    "revisions_text", "run_study_sweep", "store_timing", "timing_text", "wilson_interval",
 ]
 
 
@@ -222,3 +222,18 @@ def timing_text(total: int, run: int, skipped: int, failed: int, span: float, wo
             f"process{'es' if workers != 1 else ''} (first trial's start to last trial's "
             f"finish, from the store); this invocation ran {run} of them ({skipped} taken "
             f"from the store) and took {elapsed:.0f} s, figures included")
+
+
+def revisions_text(rows: Iterable[dict[str, Any]], series_of: Callable[[dict[str, Any]], str]
+                   ) -> str:
+    """Which code ran the rows: per series, the count per git revision (``git_rev``, short).
+
+    A revision run from a checkout whose tracked files differed from it (``git_dirty``) is
+    marked ``+dirty``. Series in the order first met.
+    """
+    per: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
+    for r in rows:
+        rev = str(r.get("git_rev") or "unknown")[:7] + ("+dirty" if r.get("git_dirty") else "")
+        per[series_of(r)][rev] += 1
+    return "; ".join(f"`{s}` " + ", ".join(f"{n} at {rev}" for rev, n in sorted(revs.items()))
+                     for s, revs in per.items())
