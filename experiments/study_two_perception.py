@@ -225,8 +225,11 @@ def fragment(cells, trials, names, groups, passable, n, rep, timing, elapsed, qu
         "",
     ]
     for s in names:
-        lines += [f"Targets, `{s}`{' (the default scheme)' if s == DEFAULT else ''}:", "",
-                  md_table(["target", "measured", ""], targets(cells, s)), ""]
+        label = f"Targets, `{s}`{' (the default scheme)' if s == DEFAULT else ''}:"
+        if s not in trials:
+            lines += [f"{label} not run (no trials in the store).", ""]
+            continue
+        lines += [label, "", md_table(["target", "measured", ""], targets(cells, s)), ""]
     lines += [
         f"![two perceptions](studies/{name}.png)", "",
         "All scenes:", "", md_table(head, [row("all", s) for s in series]), "",
