@@ -190,6 +190,51 @@ def run_cached(jobs: list[dict[str, Any]], store: Path, run: bool = True,
     return [done[_key(j)] for j in jobs if _key(j) in done]
 
 
+def scene_path(job: dict[str, Any], folder: Path) -> Path:
+    """Where in ``folder`` a job's scenario is written (scheme-free: ``--scheme`` names it)."""
+    g = job["group"]
+    tail = ("-hazards" if g.endswith(HAZARDS) else "") + ("-own-world" if g.startswith(OWN_WORLD)
+                                                         else "")
+    return folder / f"{job['doc']['name']}{tail}.toml"
+
+
+def write_scene_files(jobs: list[dict[str, Any]], folder: Path) -> None:
+    """Write every job's scenario (once) so that any trial can be run again by hand."""
+    from mpcshare.scenario import scenario_from_dict, scenario_to_toml
+
+    for job in jobs:
+        path = scene_path(job, folder)
+        text = scenario_to_toml(scenario_from_dict(
+            {k: v for k, v in job["doc"].items() if k != "scheme"}, str(path)))
+        if not path.is_file() or path.read_text() != text:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            atomic_write_text(path, text)
+
+
+def rerun_command(job: dict[str, Any], folder: Path) -> str:
+    """The ``mpcshare run`` command of one trial (from the repository's root)."""
+    scheme = job["doc"].get("scheme")
+    return (f"mpcshare run {scene_path(job, folder).relative_to(HERE.parent)}"
+            + (f" --scheme {scheme}" if job["mode"] != "human" else " --mode human")
+            + f" --seed {job['seed']} --out DIR")
+
+
+def failures_section(results: list[dict[str, Any]], jobs: list[dict[str, Any]],
+                     folder: Path) -> str:
+    """Every trial not at the goal, named per group, each with its rerun command."""
+    by_key = {_key(j): j for j in jobs}
+    lines = ["", "<details><summary>Pairs a series did not bring to the goal (each with the "
+             "command that runs it again)</summary>", ""]
+    for g in dict.fromkeys(r["group"] for r in results):
+        bad = [r for r in results if r["group"] == g and not r["success"]]
+        lines.append(f"- `{g}` ({len(bad)} of {sum(r['group'] == g for r in results)}): "
+                     + ("none." if not bad else ""))
+        lines += [f"  - {r['building']}-{r['pair']}: {r['termination']}"
+                  + (f" ({r['hit']})" if r.get("hit") else "")
+                  + f": `{rerun_command(by_key[r['key']], folder)}`" for r in bad]
+    return "\n".join([*lines, "", "</details>", ""]) + "\n"
+
+
 def _ci(s: dict[str, Any], key: str) -> str:
     lo, hi = s[f"{key}_ci"]
     return f"{s[key]}/{s['n']} ({100 * lo:.0f}-{100 * hi:.0f} %)"
@@ -214,6 +259,8 @@ def main(out_dir: str | Path = "figures", quick: bool = False, run: bool = True,
     for name, log in BUILDINGS.items():
         maps[name] = building_map(name, REALDATA / log)
         jobs += jobs_for(name, maps[name], n, only)[0]
+    scenes = RUNS / ("scenes-quick" if quick else "scenes")
+    write_scene_files(jobs, scenes)
     results = run_cached(jobs, RUNS / ("results-quick.jsonl" if quick else "results.jsonl"),
                          run=run, workers=workers)
     groups = list(dict.fromkeys(r["group"] for r in results))
@@ -246,7 +293,7 @@ def main(out_dir: str | Path = "figures", quick: bool = False, run: bool = True,
     elapsed = time.perf_counter() - t0
     route_m = [j["route_m"] for j in jobs if j["group"] == "human alone"]
     text = fragment(rows, groups, stats, n, len(results), elapsed, route_m, quick)
-    text += hazard_section(results, len(jobs), quick)
+    text += hazard_section(results, len(jobs), quick) + failures_section(results, jobs, scenes)
     from mpcshare.sweep.study import revisions_text
 
     text += ("\nCode revisions of the results (git_rev): "
@@ -345,9 +392,10 @@ def hazard_section(results: list[dict[str, Any]], planned: int, quick: bool) -> 
         f"{len(results)} of {planned} planned trials have run.", "",
         md_table(["series", "pairs", "passes alone", "goal (of those)", "collision", "fall",
                   "not at the goal, of those passable"], rows), "",
-        f"Targets, `{DEFAULT}`: 0 collisions on every pair (as drawn): {coll} in "
-        f"{len(plain)} trials ({'met' if plain and not coll else 'NOT met'}); with the "
-        f"hazards placed, >= 98 % goal of the pairs the person alone passes: "
+        f"Targets, `{DEFAULT}`: 0 collisions on every pair (as drawn): "
+        + (f"{coll} in {len(plain)} trials ({'met' if not coll else 'NOT met'})" if plain
+           else "not run") + "; with the "
+        "hazards placed, >= 98 % goal of the pairs the person alone passes: "
         + (f"{_ci(d, 'success')} ({'met' if met else 'NOT met'})" if d else "not run") + ".",
         "",
     ]
