@@ -52,7 +52,14 @@ from mpcshare.world.laser_model import apply_artefacts
 from mpcshare.world.params import LaserParams
 from mpcshare.world.recordings import Recording
 from mpcshare.world.scan import LaserScan
-from mpcshare.world.scanstats import DROPOUT_NEAR, EDGE_JUMP, STATIC_GATE, scan_statistics
+from mpcshare.world.scanstats import (
+    DROPOUT_NEAR,
+    EDGE_JUMP,
+    STATIC_GATE,
+    scan_statistics,
+    static_noise_stats,
+    static_pair_differences,
+)
 
 MAX_DROPOUT_RUN = 8  # [beams] longer no-return runs between near returns: open space
 CALIBRATION_ROUNDS = 4
@@ -215,33 +222,9 @@ def mixed_estimate(R: np.ndarray, valid: np.ndarray) -> float:
 
 
 def static_differences(rec: Recording) -> np.ndarray:
-    """The range changes over static pairs, gated as scanstats does (see there)."""
-    p = rec.poses
-    out = []
-    for k in range(len(rec) - 1):
-        if (math.hypot(p[k + 1, 0] - p[k, 0], p[k + 1, 1] - p[k, 1]) > 1e-3
-                or abs(math.remainder(p[k + 1, 2] - p[k, 2], 2 * math.pi)) > 1e-4):
-            continue
-        a, b = rec.scans[k], rec.scans[k + 1]
-        if len(a.ranges) != len(b.ranges):
-            continue
-        ok = a.valid() & b.valid()
-        d = b.ranges[ok] - a.ranges[ok]
-        out.append(d[np.abs(d) < STATIC_GATE])
+    """The range changes over static pairs [m], gated as scanstats does (see there)."""
+    out = static_pair_differences(rec)
     return np.concatenate(out) if out else np.zeros(0)
-
-
-def static_noise_stats(d: np.ndarray) -> tuple[float, float]:
-    """(robust sigma [m], fraction beyond 5 sigma) of static changes, as scanstats has them."""
-    d = d[np.abs(d) < STATIC_GATE]
-    if not d.size:
-        return math.nan, math.nan
-    mad = float(np.median(np.abs(d - np.median(d))))
-    sigma = 1.4826 * mad / math.sqrt(2.0)
-    if sigma <= 0:
-        sigma = float(np.std(d)) / math.sqrt(2.0)
-    out = float(np.mean(np.abs(d) > 5.0 * math.sqrt(2.0) * sigma)) if sigma > 0 else math.nan
-    return sigma, out
 
 
 def fit_noise(d: np.ndarray, quantum: float, rng: np.random.Generator,

@@ -97,11 +97,15 @@ def scan_statistics(rec: Recording, max_scans: int = 2000) -> dict[str, Any]:
     }
 
 
-def _static_noise(rec: Recording) -> tuple[float, float, int]:
-    """(robust sigma [m], fraction beyond 5 sigma, pairs used) over scans at one pose."""
+def static_pair_differences(rec: Recording) -> list[np.ndarray]:
+    """The range changes of each static pair, gated (module docstring); pairs with none left out.
+
+    A static pair is two consecutive scans whose poses differ by at most 1 mm and 1e-4 rad
+    and whose beams agree in number; its changes are those of the beams valid in both,
+    below ``STATIC_GATE`` in size.
+    """
     p = rec.poses
     diffs = []
-    pairs = 0
     for k in range(len(rec) - 1):
         if (math.hypot(p[k + 1, 0] - p[k, 0], p[k + 1, 1] - p[k, 1]) > 1e-3
                 or abs(math.remainder(p[k + 1, 2] - p[k, 2], 2 * math.pi)) > 1e-4):
@@ -114,13 +118,29 @@ def _static_noise(rec: Recording) -> tuple[float, float, int]:
         d = d[np.abs(d) < STATIC_GATE]
         if len(d):
             diffs.append(d)
-            pairs += 1
-    if not diffs:
-        return math.nan, math.nan, 0
-    d = np.concatenate(diffs)
+    return diffs
+
+
+def static_noise_stats(d: np.ndarray) -> tuple[float, float]:
+    """(robust sigma [m], fraction beyond 5 sigma) of static changes ``d`` [m].
+
+    Changes at or above ``STATIC_GATE`` are left out; no change left: (nan, nan).
+    """
+    d = d[np.abs(d) < STATIC_GATE]
+    if not d.size:
+        return math.nan, math.nan
     mad = float(np.median(np.abs(d - np.median(d))))
     sigma = 1.4826 * mad / math.sqrt(2.0)
     if sigma <= 0:  # quantised ranges: most pairs identical; fall back to the plain std
         sigma = float(np.std(d)) / math.sqrt(2.0)
     out = float(np.mean(np.abs(d) > 5.0 * math.sqrt(2.0) * sigma)) if sigma > 0 else math.nan
-    return sigma, out, pairs
+    return sigma, out
+
+
+def _static_noise(rec: Recording) -> tuple[float, float, int]:
+    """(robust sigma [m], fraction beyond 5 sigma, pairs used) over scans at one pose."""
+    diffs = static_pair_differences(rec)
+    if not diffs:
+        return math.nan, math.nan, 0
+    sigma, out = static_noise_stats(np.concatenate(diffs))
+    return sigma, out, len(diffs)
