@@ -22,8 +22,8 @@ from mpcshare.execution import UnicycleState
 from mpcshare.human import HumanInput
 from mpcshare.world.scan import LaserScan
 
-__all__ = ["MessageTypes", "clock_msg", "joy_msg", "odom_msg", "pose2d_of", "scan_msg",
-           "scan_of", "twist_msg", "yaw_of"]
+__all__ = ["MessageTypes", "clock_msg", "joy_msg", "odom_msg", "scan_msg", "scan_of",
+           "twist_msg"]
 
 
 class MessageTypes(Protocol):
@@ -41,16 +41,6 @@ class MessageTypes(Protocol):
     Joy: Any
     LaserScan: Any
     Clock: Any
-
-
-def yaw_of(q: Any) -> float:
-    """The yaw [rad] of a quaternion message (rotation about z of a planar pose)."""
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-
-
-def pose2d_of(pose: Any) -> tuple[float, float, float]:
-    """(x, y, yaw) [m, m, rad] of a ``geometry_msgs/Pose``."""
-    return pose.position.x, pose.position.y, yaw_of(pose.orientation)
 
 
 def scan_of(msg: Any, stamp: float) -> LaserScan:

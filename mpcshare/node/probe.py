@@ -11,6 +11,7 @@ fed by its cmd_vel subscription.
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -22,7 +23,7 @@ from mpcshare.node.messages import MessageTypes, joy_msg, odom_msg, scan_msg
 from mpcshare.node.robot import SimulatedRobot
 from mpcshare.scenario import load_scenario
 
-__all__ = ["probe_latency"]
+__all__ = ["main_latency", "probe_latency"]
 
 
 def probe_latency(m: MessageTypes, send: Mapping[str, Callable[[Any], None]],
@@ -66,3 +67,32 @@ def probe_latency(m: MessageTypes, send: Mapping[str, Callable[[Any], None]],
     return {"count": int(a.size), "missed": missed, "rate_hz": rate,
             "median_ms": float(np.median(a)), "p99_ms": float(np.percentile(a, 99)),
             "max_ms": float(a.max())}
+
+
+def main_latency(measure: Callable[..., dict[str, Any]], count: int, json_path: str | None,
+                 scheme: str = "paper", ready: Callable[[], None] | None = None) -> int:
+    """``mpcshare ros latency`` and ``mpcshare ros2 latency``: one JSON line of statistics.
+
+    Checks the arguments, then ``ready()`` (the middleware's own checks, which raise an
+    :class:`~mpcshare.errors.InputError`), runs ``measure(count, extra=...)`` (its
+    ``measure_latency``) with the node on ``scheme``, prints the statistics and writes them
+    to ``json_path`` (atomically) if given.
+    """
+    from mpcshare.atomic import atomic_write_text
+    from mpcshare.errors import InputError
+    from mpcshare.node import SCHEMES
+
+    if count < 10:
+        raise InputError("argument", "--count", "must be >= 10")
+    if scheme not in SCHEMES:
+        raise InputError("argument", "--scheme",
+                         f"unknown scheme {scheme!r} (available: {', '.join(SCHEMES)})")
+    if ready is not None:
+        ready()
+    res = measure(count, extra=("--scheme", scheme))
+    res["scheme"] = scheme
+    text = json.dumps(res)
+    print(text)
+    if json_path:
+        atomic_write_text(json_path, text + "\n")
+    return 0

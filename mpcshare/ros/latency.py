@@ -10,14 +10,13 @@ id.
 
 from __future__ import annotations
 
-import json
 import sys
 import tempfile
 import time
 from typing import Any
 
+from mpcshare.node import probe
 from mpcshare.node.lockstep import CmdInbox
-from mpcshare.node.probe import probe_latency
 
 __all__ = ["main_latency", "measure_latency"]
 
@@ -59,36 +58,27 @@ def _probe(m: Any, node: Any, count: int, rate: float, scenario: str) -> dict[st
             raise RuntimeError("the node did not connect (see its log)")
         time.sleep(0.05)
     time.sleep(0.5)
-    return probe_latency(t, {k: p.publish for k, p in pubs.items()}, rospy.Time.now, inbox,
-                         count, rate, scenario)
+    return probe.probe_latency(t, {k: p.publish for k, p in pubs.items()}, rospy.Time.now,
+                               inbox, count, rate, scenario)
 
 
-def main_latency(count: int, json_path: str | None, scheme: str = "paper") -> int:
-    """Print (and optionally write) the latency statistics."""
-    from mpcshare.errors import InputError
-    from mpcshare.node import SCHEMES
+def _can_start() -> None:
+    """Check for rospy and roscore before roscore is started.
 
-    if count < 10:
-        raise InputError("argument", "--count", "must be >= 10")
-    if scheme not in SCHEMES:
-        raise InputError("argument", "--scheme",
-                         f"unknown scheme {scheme!r} (available: {', '.join(SCHEMES)})")
-    # rospy and roscore before roscore is started: without them, one error line at once
-    # rather than a master started for nothing (or a traceback from spawning it).
+    Without them: one error line at once, rather than a master started for nothing (or a
+    traceback from spawning it).
+    """
     import shutil
 
+    from mpcshare.errors import InputError
     from mpcshare.ros.node import import_rospy
 
     import_rospy()
     if shutil.which("roscore") is None:
         raise InputError("roscore", "(PATH)", "ROS 1's roscore is not on PATH: apt-get "
                          "install ros-core")
-    res = measure_latency(count, extra=("--scheme", scheme))
-    res["scheme"] = scheme
-    text = json.dumps(res)
-    print(text)
-    if json_path:
-        from mpcshare.atomic import atomic_write_text
 
-        atomic_write_text(json_path, text + "\n")
-    return 0
+
+def main_latency(count: int, json_path: str | None, scheme: str = "paper") -> int:
+    """Print (and optionally write) the statistics: :func:`mpcshare.node.probe.main_latency`."""
+    return probe.main_latency(measure_latency, count, json_path, scheme, ready=_can_start)

@@ -23,10 +23,10 @@ from typing import Any
 from mpcshare.errors import InputError
 from mpcshare.node.adapter import NodeAdapter
 from mpcshare.node.config import NodeConfig, config_from_params
-from mpcshare.node.messages import twist_msg, yaw_of
+from mpcshare.node.messages import twist_msg
 from mpcshare.runspec import RunSpec
 
-__all__ = ["RosSharedControl", "import_rospy", "main_node", "yaw_of"]
+__all__ = ["RosSharedControl", "import_rospy", "main_node"]
 
 
 class RosSharedControl:

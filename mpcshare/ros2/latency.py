@@ -10,15 +10,14 @@ The node process is ended by its id.
 
 from __future__ import annotations
 
-import json
 import sys
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
+from mpcshare.node import probe
 from mpcshare.node.lockstep import CmdInbox
-from mpcshare.node.probe import probe_latency
 from mpcshare.node.procs import spawn, stop_process
 from mpcshare.ros2 import msgs as M
 from mpcshare.ros2.dds import QOS, Participant, free_domain, loopback_env
@@ -59,28 +58,12 @@ def _probe(domain: int, env: dict[str, str], node: Any, count: int, rate: float,
                 raise RuntimeError("the node did not connect (see its log)")
             time.sleep(0.05)
         time.sleep(0.5)
-        return probe_latency(M.TYPES, {k: w.write for k, w in writers.items()},
-                             lambda: M.stamp(time.time()), inbox, count, rate, scenario)
+        return probe.probe_latency(M.TYPES, {k: w.write for k, w in writers.items()},
+                                   lambda: M.stamp(time.time()), inbox, count, rate, scenario)
     finally:
         dds.close()
 
 
 def main_latency(count: int, json_path: str | None, scheme: str = "paper") -> int:
-    """Print (and optionally write) the latency statistics."""
-    from mpcshare.errors import InputError
-    from mpcshare.node import SCHEMES
-
-    if count < 10:
-        raise InputError("argument", "--count", "must be >= 10")
-    if scheme not in SCHEMES:
-        raise InputError("argument", "--scheme",
-                         f"unknown scheme {scheme!r} (available: {', '.join(SCHEMES)})")
-    res = measure_latency(count, extra=("--scheme", scheme))
-    res["scheme"] = scheme
-    text = json.dumps(res)
-    print(text)
-    if json_path:
-        from mpcshare.atomic import atomic_write_text
-
-        atomic_write_text(json_path, text + "\n")
-    return 0
+    """Print (and optionally write) the statistics: :func:`mpcshare.node.probe.main_latency`."""
+    return probe.main_latency(measure_latency, count, json_path, scheme)
