@@ -38,18 +38,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p.set_defaults(ros_func=_cmd_node)
 
     p = rs.add_parser("sim", help="a simulated robot: /clock, scan, odom, joy; drives cmd_vel")
-    p.add_argument("scenario", help="built-in name or a TOML file")
-    p.add_argument("--seed", type=int, default=0, help="the human model's seed (default: 0)")
-    p.add_argument("--set", dest="overrides", action="append", default=[],
-                   metavar="KEY=VALUE", help="override a scenario value (default: none)")
-    p.add_argument("--wait", type=float, default=1.0,
-                   help="lock-step: wall seconds to wait for each cmd_vel (default 1)")
-    p.add_argument("--rate", type=float, default=None,
-                   help="run F times faster than real time, not in lock-step "
-                        "(default: lock-step)")
-    p.add_argument("--out", default=None,
-                   help="write trajectory.csv and summary.json here (default: none)")
-    p.add_argument("--scan-topic", default="scan", help="(default: scan)")
+    add_sim_arguments(p)
     _add_master_wait(p)
     p.set_defaults(ros_func=_cmd_sim)
 
@@ -61,6 +50,22 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                    help="also write the timings as JSON (default: none)")
     p.set_defaults(ros_func=_cmd_latency)
     return sp
+
+
+def add_sim_arguments(p: argparse.ArgumentParser) -> None:
+    """The simulated robot's arguments, alike on ROS 1 and ROS 2 (``ros sim``, ``ros2 sim``)."""
+    p.add_argument("scenario", help="built-in name or a TOML file")
+    p.add_argument("--seed", type=int, default=0, help="the human model's seed (default: 0)")
+    p.add_argument("--set", dest="overrides", action="append", default=[],
+                   metavar="KEY=VALUE", help="override a scenario value (default: none)")
+    p.add_argument("--wait", type=float, default=1.0,
+                   help="lock-step: wall seconds to wait for each cmd_vel (default 1)")
+    p.add_argument("--rate", type=float, default=None,
+                   help="run F times faster than real time, not in lock-step "
+                        "(default: lock-step)")
+    p.add_argument("--out", default=None,
+                   help="write trajectory.csv and summary.json here (default: none)")
+    p.add_argument("--scan-topic", default="scan", help="topic of the scans (default: scan)")
 
 
 def _add_master_wait(p: argparse.ArgumentParser) -> None:

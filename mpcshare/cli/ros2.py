@@ -13,6 +13,8 @@ import argparse
 from collections.abc import Sequence
 from typing import Any
 
+from mpcshare.cli.ros import add_sim_arguments
+
 _ROS_ARGS = ("ROS 2 arguments after --ros-args: -p NAME:=VALUE (any node or scenario "
              "parameter, use_sim_time), --params-file FILE.yaml, -r FROM:=TO (also __ns:=/NS, "
              "__node:=NAME)")
@@ -47,18 +49,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
     p = rs.add_parser("sim", help="a simulated robot: /clock, scan, odom, joy; drives cmd_vel",
                       epilog=_ROS_ARGS)
-    p.add_argument("scenario", help="built-in name or a TOML file")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--set", dest="overrides", action="append", default=[],
-                   metavar="KEY=VALUE", help="override a scenario value (default: none)")
-    p.add_argument("--wait", type=float, default=1.0,
-                   help="lock-step: wall seconds to wait for each cmd_vel (default 1)")
-    p.add_argument("--rate", type=float, default=None,
-                   help="run F times faster than real time, not in lock-step (default: "
-                        "lock-step)")
-    p.add_argument("--out", default=None,
-                   help="write trajectory.csv and summary.json here (default: none)")
-    p.add_argument("--scan-topic", default="scan", help="topic of the scans (default scan)")
+    add_sim_arguments(p)
     p.set_defaults(ros2_func=_cmd_sim)
 
     p = rs.add_parser("latency", help="scan -> cmd_vel latency of the node through DDS")
