@@ -24,7 +24,7 @@ from mpcshare.deliberative import (
     non_collision_index,
 )
 from mpcshare.execution.params import PlatformParams
-from mpcshare.world.scan import LaserScan
+from mpcshare.world.scan import LaserScan, segment_scan
 
 POSE = (2.4, 0.05, 0.0)
 SEGMENTS = [
@@ -42,21 +42,7 @@ def _scan(pose=POSE, mount=0.2) -> LaserScan:
     """A noiseless 361-beam scan of SEGMENTS from a scanner ``mount`` ahead of ``pose``."""
     sx = pose[0] + mount * math.cos(pose[2])
     sy = pose[1] + mount * math.sin(pose[2])
-    inc = math.radians(0.5)
-    ang = -math.pi / 2 + inc * np.arange(361) + pose[2]
-    ux, uy = np.cos(ang), np.sin(ang)
-    r = np.full(361, np.inf)
-    for (x0, y0), (x1, y1) in SEGMENTS:
-        ex, ey = x1 - x0, y1 - y0
-        wx, wy = x0 - sx, y0 - sy
-        den = ux * ey - uy * ex
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = (wx * ey - wy * ex) / den
-            s = (wx * uy - wy * ux) / den
-        ok = (np.abs(den) > 1e-12) & (t > 0) & (s >= 0) & (s <= 1)
-        r = np.where(ok & (t < r), t, r)
-    r = np.where(r <= 8.191, r, np.inf)
-    return LaserScan(-math.pi / 2, math.pi / 2, inc, 0.05, 8.191, r, pose=(sx, sy, pose[2]))
+    return segment_scan((sx, sy, pose[2]), SEGMENTS)
 
 
 def run(quick: bool) -> list[dict]:

@@ -5,9 +5,15 @@ Ranges follow REP 117: ``+inf`` where a beam has no return within ``range_max``.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+
+__all__ = ["LaserScan", "segment_scan"]
+
+Segment = tuple[tuple[float, float], tuple[float, float]]
 
 
 @dataclass(frozen=True)
@@ -67,3 +73,31 @@ class LaserScan:
         a = self.angles[ok] + self.pose[2]
         r = self.ranges[ok]
         return np.column_stack((self.pose[0] + r * np.cos(a), self.pose[1] + r * np.sin(a)))
+
+
+def segment_scan(pose: Sequence[float], segments: Sequence[Segment],
+                 angle_min: float = -math.pi / 2, angle_max: float = math.pi / 2,
+                 inc: float = math.radians(0.5), range_max: float = 8.191) -> LaserScan:
+    """A noiseless scan of line segments ``((x0, y0), (x1, y1))`` [m] from ``pose``.
+
+    The scanner is at ``pose`` (x, y, theta) [m, m, rad]; each beam reads its exact
+    distance to the nearest segment it crosses, ``+inf`` for none within ``range_max``;
+    beams from ``angle_min`` by ``inc`` [rad] to ``angle_max``, ``range_min`` 0.05 m.
+    For tests and benchmarks that want a scene without the world's simulated laser.
+    """
+    n = int(round((angle_max - angle_min) / inc)) + 1
+    ang = angle_min + inc * np.arange(n) + pose[2]
+    ux, uy = np.cos(ang), np.sin(ang)
+    r = np.full(n, np.inf)
+    for (x0, y0), (x1, y1) in segments:
+        ex, ey = x1 - x0, y1 - y0
+        wx, wy = x0 - pose[0], y0 - pose[1]
+        den = ux * ey - uy * ex
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (wx * ey - wy * ex) / den
+            s = (wx * uy - wy * ux) / den
+        ok = (np.abs(den) > 1e-12) & (t > 0) & (s >= 0) & (s <= 1)
+        r = np.where(ok & (t < r), t, r)
+    r = np.where(r <= range_max, r, np.inf)
+    return LaserScan(angle_min, angle_min + inc * (n - 1), inc, 0.05, range_max, r,
+                     pose=(float(pose[0]), float(pose[1]), float(pose[2])))
