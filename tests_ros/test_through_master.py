@@ -6,18 +6,20 @@ session's private roscore (loopback, a free port) and ends them by their ids.
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import subprocess
 import sys
-import threading
-import time
-from collections.abc import Callable
-from typing import Any
 
 import pytest
 import rospy
+from _transport import (
+    PATIENCE,
+    Inbox,
+    assert_on_the_path_of_the_loop,
+    assert_stopped_within_the_braking_bound,
+    wait_for,
+)
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Joy
@@ -28,45 +30,10 @@ from mpcshare.loop import Loop
 from mpcshare.node import SimulatedRobot
 from mpcshare.scenario import load_scenario
 
-#: Generous bound for anything to happen [s] (a quiet machine needs well under a tenth).
-PATIENCE = 60.0
-
 
 def mpcshare_cmd(*args: str) -> list[str]:
     """The command line of ``mpcshare ARGS`` in this interpreter."""
     return [sys.executable, "-m", "mpcshare", *args]
-
-
-def wait_for(cond: Callable[[], bool], what: str, timeout: float = PATIENCE,
-             proc: Any = None) -> None:
-    """Poll ``cond`` until it holds; fail after ``timeout`` or if ``proc`` has ended."""
-    t_end = time.monotonic() + timeout
-    while not cond():
-        if proc is not None and proc.poll() is not None:
-            pytest.fail(f"{what}: the process ended with code {proc.returncode}")
-        if time.monotonic() > t_end:
-            pytest.fail(f"{what}: not within {timeout} s")
-        time.sleep(0.02)
-
-
-class Inbox:
-    """Every message received on a topic, with a condition to wait on."""
-
-    def __init__(self) -> None:
-        self.msgs: list[Any] = []
-        self.lock = threading.Lock()
-
-    def __call__(self, msg: Any) -> None:
-        with self.lock:
-            self.msgs.append(msg)
-
-    def __len__(self) -> int:
-        with self.lock:
-            return len(self.msgs)
-
-    def snapshot(self) -> list[Any]:
-        with self.lock:
-            return list(self.msgs)
 
 
 def _env(master, ns):
@@ -107,16 +74,9 @@ def test_paper_doorway_through_ros_reaches_the_goal_on_the_path_of_mpcshare_run(
     finally:
         master.stop(node)
         master.set_param("/use_sim_time", False)
-    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     ref = Loop(load_scenario("paper-doorway", over), predictive=scheme == "predictive").run()
-    assert summary["termination"] == ref.termination == "goal"
-    assert summary["missed"] == 0
-    rows = list(csv.DictReader(open(tmp_path / "out" / "trajectory.csv")))
-    assert abs(len(rows) - len(ref.records)) <= 3
-    n = min(len(rows), len(ref.records))
-    d = [math.hypot(float(a["x"]) - b.x, float(a["y"]) - b.y)
-         for a, b in zip(rows[:n], ref.records[:n], strict=True)]
-    assert max(d) < 0.01
+    assert ref.termination == "goal"
+    assert_on_the_path_of_the_loop(tmp_path / "out", ref, periods=3)
 
 
 class Probe:
@@ -140,14 +100,16 @@ class Probe:
             s.get_num_connections() > 0 for s in self.subs)
 
     def scan_msg(self, n=None):
+        """The simulated laser's scan; with ``n``: ``n`` ranges of 0.3 m under its angles."""
         s = self.sensed.scan
         m = LaserScanMsg()
         m.header.stamp = rospy.Time.now()
         m.angle_min, m.angle_max, m.angle_increment = s.angle_min, s.angle_max, \
             s.angle_increment
         m.range_min, m.range_max = s.range_min, s.range_max
-        r = s.ranges.tolist()
-        m.ranges = r if n is None else (r * 2)[:n]
+        m.ranges = s.ranges.tolist() if n is None else [0.3] * n
+        if n is None:
+            self.good_stamp = m.header.stamp.to_sec()  # the node's time of it (t0 = 0)
         return m
 
     def period(self, joy=(0.0, 0.0), scan=True, joy_on=True, n_ranges=None):
@@ -176,11 +138,14 @@ class Probe:
 
 
 @pytest.fixture
-def wall_node(master, ns):
-    """The node on wall time in the test's namespace, and the probe that plays the robot."""
+def wall_node(request, master, ns):
+    """The node on wall time in the test's namespace, and the probe that plays the robot.
+
+    Indirectly parametrized, the parameter is the node's extra arguments.
+    """
     master.set_param("/use_sim_time", False)
-    node = master.spawn(mpcshare_cmd("ros", "node"), f"node{ns.replace('/', '_')}",
-                        env=_env(master, ns))
+    node = master.spawn(mpcshare_cmd("ros", "node", *getattr(request, "param", ())),
+                        f"node{ns.replace('/', '_')}", env=_env(master, ns))
     probe = Probe(ns)
     wait_for(probe.connected, "node connected", proc=node)
     for _ in range(10):  # switch-on: the stick in neutral
@@ -206,6 +171,49 @@ def test_a_stale_joy_gives_a_zero_cmd_vel_within_the_timeout(wall_node):
                for s in later)
     tail = probe.cmd.snapshot()[-3:]
     assert all(m.linear.x == 0.0 and m.angular.z == 0.0 for m in tail)
+
+
+#: A scan goes stale after 10 periods here (2 by default): ticks of the watchdog come
+#: between the rejected scan and the stale one however late the machine runs them.
+_SCAN_TIMEOUT = "safety.scan_timeout_periods=10"
+
+
+@pytest.mark.parametrize("wall_node", [(f"--set={_SCAN_TIMEOUT}",)], indirect=True)
+@pytest.mark.parametrize("ranges", [0, 1, 360, 362])
+def test_a_scan_whose_ranges_do_not_match_its_angles_is_neither_stored_nor_used(
+        wall_node, ranges):
+    """A scan of 0.3 m everywhere (an obstacle all round), with 0 ranges, 1, or one short
+    of or past the 361 its angles ask, comes after the good ones and then no scan at all:
+    it is counted once, and the node ticks on as if it had never come (its twin): every
+    later tick still holds the last good scan's stamp and the human's index of before,
+    and the scan goes stale at the first tick past the timeout after the good one (the
+    rejected scan, stamped later, would have kept it fresh longer). Break tried: ``on_scan``
+    storing the scan before rejecting it: this fails for 0, 1, 360 and 362 ranges (the
+    count alone, as the next test checks it, passes that break)."""
+    node, probe = wall_node
+    timeout = load_scenario("paper-doorway", (_SCAN_TIMEOUT,)).safety.scan_timeout_periods \
+        * probe.sc.sim.T
+    for _ in range(5):
+        probe.period(joy=(0.0, 0.5))
+    good = probe.good_stamp
+    probe.period(joy=(0.0, 0.5), n_ranges=ranges)
+    for _ in range(100):  # 10 s of periods without a scan: stale after 1 s
+        if any("scan_stale" in s["fault"] for s in probe.states()):
+            break
+        probe.period(joy=(0.0, 0.5), scan=False)
+    st = probe.states()
+    assert "scan_stale" in st[-1]["fault"], st[-3:]
+    before = [s for s in st if s["rejected"] == 0][-3:]
+    after = [s for s in st if s["rejected"] != 0]  # every tick once the scan is rejected
+    assert len(before) == 3 and all(s["fault"] == "" for s in before), before
+    assert len({s["p_h"] for s in before}) == 1, before  # steady: the same scan and stick
+    fresh = [s for s in after if s["t"] - good <= timeout]
+    assert fresh, "a tick between the rejected scan and the timeout"
+    for s in after:
+        assert s["rejected"] == 1 and s["scan_stamp"] == good, (good, s)
+        assert ("scan_stale" in s["fault"]) == (s["t"] - good > timeout), (good, s)
+    assert all(s["p_h"] == before[-1]["p_h"] and s["fault"] == "" for s in fresh), fresh
+    assert node.poll() is None
 
 
 def test_malformed_messages_are_rejected_and_counted_and_the_node_keeps_running(wall_node):
@@ -242,7 +250,6 @@ def test_killing_the_scan_publisher_stops_the_platform_within_the_braking_bound(
     within v (t_stale + a watchdog period + T) + v^2 / (2 a_max) of where the last scan
     was taken."""
     sc = load_scenario("paper-doorway")
-    T = sc.sim.T
     odom, state = Inbox(), Inbox()
     subs = [rospy.Subscriber(f"{ns}/odom", Odometry, odom),
             rospy.Subscriber(f"{ns}/shared_control/state", String, state)]
@@ -263,18 +270,7 @@ def test_killing_the_scan_publisher_stops_the_platform_within_the_braking_bound(
             s.unregister()
         master.set_param("/use_sim_time", False)
     states = [json.loads(m.data) for m in state.snapshot()]
-    last_scan = max(s["scan_stamp"] for s in states if s["scan_stamp"] is not None)
-    assert "scan_stale" in states[-1]["fault"]
-    msgs = odom.snapshot()
-    at = min(msgs, key=lambda m: abs(m.header.stamp.to_sec() - last_scan))
-    end = msgs[-1]
-    assert end.twist.twist.linear.x == 0.0 and end.twist.twist.angular.z == 0.0
-    v0 = max(abs(m.twist.twist.linear.x) for m in msgs
-             if m.header.stamp.to_sec() >= at.header.stamp.to_sec())
-    p0, p1 = at.pose.pose.position, end.pose.pose.position
-    wait = sc.safety.scan_timeout_periods * T + 1.5 * T + T
-    bound = v0 * wait + v0 * v0 / (2 * sc.platform.a_max) + 0.01
-    assert math.hypot(p1.x - p0.x, p1.y - p0.y) <= bound
+    assert_stopped_within_the_braking_bound(states, odom.snapshot(), lambda s: s.to_sec(), sc)
 
 
 @pytest.mark.parametrize("arg", ["--set=safety.nope=1", "_safety/joystick_timeout:=-1.0",

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from mpcshare.node.procs import spawn, stop_process
+from mpcshare.node.procs import Processes
 from mpcshare.ros2.dds import Participant, free_domain, loopback_env
 
 
@@ -28,35 +28,27 @@ class Domain:
         self.id = domain
         self.home = home
         self.env = loopback_env(domain)
-        self.procs: list[subprocess.Popen] = []
+        self.processes = Processes(home)
         self.dds = Participant(domain, env=self.env)
 
     def spawn(self, name: str, *args: str, env: dict[str, str] | None = None
               ) -> subprocess.Popen:
         """``mpcshare ARGS`` in this interpreter, on this domain (log: HOME/NAME.log)."""
-        proc = spawn([sys.executable, "-m", "mpcshare", *args], self.home / f"{name}.log",
-                     env or self.env)
-        self.procs.append(proc)
-        return proc
+        return self.spawn_argv(name, [sys.executable, "-m", "mpcshare", *args], env)
 
-    def spawn_argv(self, name: str, argv: list[str]) -> subprocess.Popen:
-        proc = spawn(argv, self.home / f"{name}.log", self.env)
-        self.procs.append(proc)
-        return proc
+    def spawn_argv(self, name: str, argv: list[str], env: dict[str, str] | None = None
+                   ) -> subprocess.Popen:
+        return self.processes.spawn(argv, name, env or self.env)
 
     def stop(self, proc: subprocess.Popen) -> int | None:
-        code = stop_process(proc)
-        if proc in self.procs:
-            self.procs.remove(proc)
-        return code
+        return self.processes.stop(proc)
 
     def log(self, name: str) -> str:
         p = self.home / f"{name}.log"
         return p.read_text(errors="replace") if p.exists() else ""
 
     def close(self) -> None:
-        for proc in reversed(list(self.procs)):
-            self.stop(proc)
+        self.processes.close()
         self.dds.close()
 
 

@@ -7,20 +7,24 @@ their ids. No wall-clock thresholds: every wait is for an event, with a generous
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import signal
 import subprocess
 import sys
-import threading
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from _transport import (
+    PATIENCE,
+    Inbox,
+    assert_on_the_path_of_the_loop,
+    assert_stopped_within_the_braking_bound,
+    wait_for,
+)
 from cyclonedds.builtin import (
     BuiltinDataReader,
     BuiltinTopicDcpsPublication,
@@ -37,42 +41,7 @@ from mpcshare.runspec import RunSpec
 from mpcshare.scenario import load_scenario
 from mpcshare.schemes import DEFAULT
 
-#: Generous bound for anything to happen [s] (a quiet machine needs well under a tenth).
-PATIENCE = 60.0
-
 TS = get_typestore(Stores.ROS2_HUMBLE)
-
-
-def wait_for(cond: Callable[[], bool], what: str, timeout: float = PATIENCE,
-             proc: Any = None) -> None:
-    """Poll ``cond`` until it holds; fail after ``timeout`` or if ``proc`` has ended."""
-    t_end = time.monotonic() + timeout
-    while not cond():
-        if proc is not None and proc.poll() is not None:
-            pytest.fail(f"{what}: the process ended with code {proc.returncode}")
-        if time.monotonic() > t_end:
-            pytest.fail(f"{what}: not within {timeout} s")
-        time.sleep(0.01)
-
-
-class Inbox:
-    """Every sample received on a topic."""
-
-    def __init__(self) -> None:
-        self.msgs: list[Any] = []
-        self.lock = threading.Lock()
-
-    def __call__(self, msg: Any) -> None:
-        with self.lock:
-            self.msgs.append(msg)
-
-    def __len__(self) -> int:
-        with self.lock:
-            return len(self.msgs)
-
-    def snapshot(self) -> list[Any]:
-        with self.lock:
-            return list(self.msgs)
 
 
 def rosbags_cdr(msg: Any) -> bytes:
@@ -130,15 +99,8 @@ def test_paper_doorway_through_dds_reaches_the_goal_on_the_path_of_mpcshare_run(
         pytest.fail("the simulated run did not end")
     finally:
         domain.stop(node)
-    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     ref = RunSpec("paper-doorway", overrides=over, scheme=scheme).make_loop().run()
-    assert summary["termination"] == ref.termination
-    assert summary["missed"] == 0
-    rows = list(csv.DictReader(open(tmp_path / "out" / "trajectory.csv")))
-    assert len(rows) == len(ref.records)
-    d = [math.hypot(float(a["x"]) - b.x, float(a["y"]) - b.y)
-         for a, b in zip(rows, ref.records, strict=True)]
-    assert max(d) < 0.01
+    assert_on_the_path_of_the_loop(tmp_path / "out", ref)
 
 
 # -- the node on wall time, the test as the robot ---------------------------------------------
@@ -269,7 +231,6 @@ def test_killing_the_scan_publisher_stops_the_platform_within_the_braking_bound(
     scan was taken. (Break: a longer scan_timeout_periods and the stop overshoots.)
     """
     sc = load_scenario("paper-doorway")
-    T = sc.sim.T
     odom, state = Inbox(), Inbox()
     dds = domain.dds
     dds.read("/odom", M.Odometry, QOS["odom"], odom)
@@ -288,19 +249,7 @@ def test_killing_the_scan_publisher_stops_the_platform_within_the_braking_bound(
         for p in (relay, node, sim):
             if p.poll() is None:
                 domain.stop(p)
-    states = state.snapshot()
-    last_scan = max(s["scan_stamp"] for s in states if s["scan_stamp"] is not None)
-    assert "scan_stale" in states[-1]["fault"]
-    msgs = odom.snapshot()
-    at = min(msgs, key=lambda m: abs(M.seconds(m.header.stamp) - last_scan))
-    end = msgs[-1]
-    assert end.twist.twist.linear.x == 0.0 and end.twist.twist.angular.z == 0.0
-    t_at = M.seconds(at.header.stamp)
-    v0 = max(abs(m.twist.twist.linear.x) for m in msgs if M.seconds(m.header.stamp) >= t_at)
-    p0, p1 = at.pose.pose.position, end.pose.pose.position
-    wait = sc.safety.scan_timeout_periods * T + 1.5 * T + T
-    bound = v0 * wait + v0 * v0 / (2 * sc.platform.a_max) + 0.01
-    assert math.hypot(p1.x - p0.x, p1.y - p0.y) <= bound
+    assert_stopped_within_the_braking_bound(state.snapshot(), odom.snapshot(), M.seconds, sc)
 
 
 @pytest.mark.parametrize("argv,env", [

@@ -2,7 +2,8 @@
 
 :func:`spawn` starts one (its output to a log file, its own process group);
 :func:`stop_process` ends it and its group: SIGINT, then SIGTERM, then SIGKILL. ROS 1's
-private master (:mod:`mpcshare.ros.master`) and ROS 2's latency bench and tests use both.
+private master (:mod:`mpcshare.ros.master`) and ROS 2's latency bench and tests use both;
+:class:`Processes` keeps the ones started for one purpose, to end them all at its close.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import subprocess
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-__all__ = ["spawn", "stop_process"]
+__all__ = ["Processes", "spawn", "stop_process"]
 
 
 def spawn(argv: Sequence[str], log: str | Path,
@@ -54,3 +55,34 @@ def stop_process(proc: subprocess.Popen, timeout: float = 10.0) -> int | None:
         return proc.wait(timeout)
     except subprocess.TimeoutExpired:
         return None
+
+
+class Processes:
+    """The processes started for one purpose (a ROS master's, a test's DDS domain).
+
+    Each has its output in ``HOME/NAME.log``; :meth:`close` ends every one still listed, the
+    last started first (a master after its nodes), each by its id.
+    """
+
+    def __init__(self, home: str | Path) -> None:
+        self.home = Path(home)
+        self.procs: list[subprocess.Popen] = []
+
+    def spawn(self, argv: Sequence[str], name: str,
+              env: Mapping[str, str] | None = None) -> subprocess.Popen:
+        """Start ``argv`` (own session; output to HOME/NAME.log) and keep it."""
+        proc = spawn(argv, self.home / f"{name}.log", env)
+        self.procs.append(proc)
+        return proc
+
+    def stop(self, proc: subprocess.Popen) -> int | None:
+        """End one process started here (by its id); its exit code (None if not reaped)."""
+        code = stop_process(proc)
+        if proc in self.procs:
+            self.procs.remove(proc)
+        return code
+
+    def close(self) -> None:
+        """End every process started here, the last started first."""
+        for proc in reversed(list(self.procs)):
+            self.stop(proc)

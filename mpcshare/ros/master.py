@@ -18,7 +18,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from mpcshare.node.procs import spawn, stop_process
+from mpcshare.node.procs import Processes, stop_process
 
 __all__ = ["MASTER_WAIT", "RosMaster", "free_port", "master_uri", "require_master", "ros_env",
            "stop_process"]
@@ -102,8 +102,11 @@ def ros_env(port: int, home: str | Path, base: Mapping[str, str] | None = None) 
     return env
 
 
-class RosMaster:
+class RosMaster(Processes):
     """``roscore`` on a free loopback port, for the duration of a ``with`` block.
+
+    The master and every process started on it (:meth:`spawn`) are ended by their ids at
+    the block's end, the master last.
 
     Parameters
     ----------
@@ -114,10 +117,9 @@ class RosMaster:
     """
 
     def __init__(self, home: str | Path, timeout: float = 30.0) -> None:
-        self.home = Path(home)
+        super().__init__(home)
         self.timeout = float(timeout)
         self.port = 0
-        self.procs: list[subprocess.Popen] = []
 
     @property
     def uri(self) -> str:
@@ -159,21 +161,7 @@ class RosMaster:
     def spawn(self, argv: Sequence[str], name: str,
               env: Mapping[str, str] | None = None) -> subprocess.Popen:
         """Start a process on this master (own session; output to HOME/NAME.log)."""
-        proc = spawn(argv, self.home / f"{name}.log", env if env else self.env())
-        self.procs.append(proc)
-        return proc
-
-    def stop(self, proc: subprocess.Popen) -> int | None:
-        """End one process this master started (by its id)."""
-        code = stop_process(proc)
-        if proc in self.procs:
-            self.procs.remove(proc)
-        return code
-
-    def close(self) -> None:
-        """End every process started here, the master last."""
-        for proc in reversed(list(self.procs)):
-            self.stop(proc)
+        return super().spawn(argv, name, env if env else self.env())
 
     def __enter__(self) -> RosMaster:
         return self.start()
