@@ -42,7 +42,7 @@ from mpcshare.atomic import atomic_write_text
 from mpcshare.execution.params import PlatformParams
 from mpcshare.scenario import builtin_scenarios
 from mpcshare.sweep.buildings import building_doc, group_stats, place_pair, run_building_trial
-from mpcshare.sweep.study import md_table
+from mpcshare.sweep.study import md_table, realdata_present
 from mpcshare.world.gridroute import GridPlanner, GridRouteParams, route_length, sample_pairs
 from mpcshare.world.mapping import MapParams, build_map
 from mpcshare.world.maps import load_map, save_map
@@ -248,9 +248,7 @@ def main(out_dir: str | Path = "figures", quick: bool = False, run: bool = True,
     ``only`` (``--schemes=A,B``): these schemes only, beside the person alone.
     """
     t0 = time.perf_counter()
-    if not REALDATA.is_dir():
-        print(f"study_buildings: skipped: {REALDATA} not found (the Radish logs are read from "
-              "there; a fresh clone has no ../shared/)", file=sys.stderr)
+    if not realdata_present("study_buildings", REALDATA, "the Radish logs are"):
         return None
     out = Path(out_dir) / "studies"
     out.mkdir(parents=True, exist_ok=True)

@@ -30,7 +30,6 @@ from pathlib import Path
 from typing import Any
 
 from mpcshare import plotting
-from mpcshare.atomic import atomic_write_text
 from mpcshare.safety import SafetySupervisor
 from mpcshare.safety.faults import FAULT_KINDS
 from mpcshare.scenario import load_scenario
@@ -85,7 +84,6 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     ``rows`` (every trial), ``markdown``, ``figure``, ``reports``.
     """
     study = Study(NAME, out_dir, quick, runs=RUNS, workers=WORKERS)
-    out = study.folder
     sweeps = [load_spec(p) for p in SPECS]
     if quick:
         sweeps = [_quick(sw) for sw in sweeps]
@@ -116,13 +114,9 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
                 SafetySupervisor(sc0.safety, sc0.sim.T).detection_delay("joystick_stale")),
         title="Fault injection, collaborative: stopping distance and time against the speed "
               "at the onset")
-    png = out / f"{NAME}.png"
+    png = study.png
     plotting.save_figure(fig, png)
-    elapsed = study.elapsed()
-    md = out / f"{NAME}.md"
-    atomic_write_text(md, fragment(sweeps, groups, onsets, reports,
-                                   timing,
-                                   elapsed, quick))
+    md = study.write(fragment(sweeps, groups, onsets, reports, timing, study.elapsed(), quick))
     return {"groups": groups, "rows": rows, "markdown": md, "figure": png, "reports": reports}
 
 

@@ -28,7 +28,7 @@ from mpcshare.atomic import atomic_write_text
 from mpcshare.laser_preset import read_preset
 from mpcshare.runspec import RunSpec
 from mpcshare.scenario import load_scenario
-from mpcshare.sweep.study import md_table
+from mpcshare.sweep.study import md_table, realdata_present
 from mpcshare.world.laser_fit import MATCHED, compare_preset, laser_params
 from mpcshare.world.recordings import Recording, read_recording
 from mpcshare.world.scanstats import scan_statistics
@@ -93,9 +93,7 @@ def _mm(v: float) -> str:
 def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any] | None:
     """Measure every recording and the simulator; write the fragment and the figure."""
     t0 = time.perf_counter()
-    if not REALDATA.is_dir():
-        print(f"study_laser: skipped: {REALDATA} not found (the recordings are read from "
-              "there; a fresh clone has no ../shared/)", file=sys.stderr)
+    if not realdata_present("study_laser", REALDATA, "the recordings are"):
         return None
     out = Path(out_dir) / "studies"
     out.mkdir(parents=True, exist_ok=True)

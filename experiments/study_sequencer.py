@@ -22,7 +22,6 @@ from pathlib import Path
 from typing import Any
 
 from mpcshare import plotting
-from mpcshare.atomic import atomic_write_text
 from mpcshare.sweep import Sweep, load_spec
 from mpcshare.sweep.cells import backend_group
 from mpcshare.sweep.study import Study, group_rows, md_table, timing_text
@@ -43,7 +42,6 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
     backend), ``markdown``, ``figure``, ``reports``.
     """
     study = Study(NAME, out_dir, quick, runs=RUNS, workers=WORKERS)
-    out = study.folder
     sweeps = [load_spec(p) for p in SPECS]
     if quick:
         sweeps = [replace(sweeps[1], seeds=(0,))]  # paper-doorway at M = 1 and 10, one seed
@@ -57,13 +55,9 @@ def main(out_dir: str | Path = "figures", quick: bool = False) -> dict[str, Any]
         groups, EDGES_US,
         title="Sequencer step wall time per backend (same trials; 2 worker processes on a "
               "shared 2-core machine)")
-    png = out / f"{NAME}.png"
+    png = study.png
     plotting.save_figure(fig, png)
-    elapsed = study.elapsed()
-    md = out / f"{NAME}.md"
-    atomic_write_text(md, fragment(sweeps, groups, reports,
-                                   timing,
-                                   elapsed, quick))
+    md = study.write(fragment(sweeps, groups, reports, timing, study.elapsed(), quick))
     return {"groups": groups, "markdown": md, "figure": png, "reports": reports}
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import json
 import multiprocessing
+import sys
 import tempfile
 import time
 from collections import defaultdict
@@ -35,7 +36,8 @@ from mpcshare.sweep.trialfn import trial_fn_name
 
 __all__ = [
     "Study", "by_trial", "fmt_value", "from_json", "group_rows", "md_table", "narrow",
-    "revisions_text", "run_study_sweep", "store_timing", "timing_text", "wilson_interval",
+    "realdata_present", "revisions_text", "run_study_sweep", "store_timing", "timing_text",
+    "wilson_interval",
 ]
 
 
@@ -122,6 +124,19 @@ class Study:
 
         atomic_write_text(self.md, text)
         return self.md
+
+
+def realdata_present(study: str, folder: Path, what: str) -> bool:
+    """Whether ``folder``, the real recordings a study reads, is there.
+
+    If not, one line on stderr says the study ``study`` is skipped (``what`` is read from
+    there).
+    """
+    if folder.is_dir():
+        return True
+    print(f"{study}: skipped: {folder} not found ({what} read from there; a fresh clone has "
+          "no ../shared/)", file=sys.stderr)
+    return False
 
 
 def run_study_sweep(sweep: Sweep, store_path: Path, fn: Any, workers: int) -> tuple[list, Any]:
