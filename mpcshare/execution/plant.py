@@ -148,6 +148,19 @@ def arc_displacement(
     return chord * math.cos(phi), chord * math.sin(phi), omega * dt
 
 
+def _limited(cmd: float, now: float, step: float, bound: float) -> float:
+    """``cmd`` within ``step`` of ``now`` (the acceleration limit), then within +/- ``bound``."""
+    if cmd > now + step:
+        cmd = now + step
+    elif cmd < now - step:
+        cmd = now - step
+    if cmd > bound:
+        return bound
+    if cmd < -bound:
+        return -bound
+    return cmd
+
+
 def _advance(
     x: float, y: float, th: float, v: float, w: float, v_cmd: float, w_cmd: float,
     dt: float, dv: float, dw: float, v_max: float, w_max: float,
@@ -157,22 +170,8 @@ def _advance(
     ``dv = a_max dt`` and ``dw = alpha_max dt`` are the largest velocity changes in the
     step. Shared by :meth:`Unicycle.step` and the controller's inner loop.
     """
-    if v_cmd > v + dv:
-        v_cmd = v + dv
-    elif v_cmd < v - dv:
-        v_cmd = v - dv
-    if v_cmd > v_max:
-        v_cmd = v_max
-    elif v_cmd < -v_max:
-        v_cmd = -v_max
-    if w_cmd > w + dw:
-        w_cmd = w + dw
-    elif w_cmd < w - dw:
-        w_cmd = w - dw
-    if w_cmd > w_max:
-        w_cmd = w_max
-    elif w_cmd < -w_max:
-        w_cmd = -w_max
+    v_cmd = _limited(v_cmd, v, dv, v_max)
+    w_cmd = _limited(w_cmd, w, dw, w_max)
     half = 0.5 * w_cmd * dt
     chord = sinc(half, v_cmd * dt)
     phi = th + half
