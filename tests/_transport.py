@@ -74,6 +74,22 @@ def assert_on_the_path_of_the_loop(out: Path, ref: Any, periods: int = 0,
     assert max(d) < within
 
 
+def cut_the_scans_while_driving(procs: Any, relay: Any, node: Any, sim: Any,
+                                odom: Inbox) -> None:
+    """Wait for the platform to drive (``odom``), end the ``relay`` that carries the scans
+    to the node, and wait for the simulated run (``sim``) to end; whatever is left of the
+    three is ended by ``procs.stop`` (its id) at the end, pass or fail."""
+    try:
+        wait_for(lambda: len(odom) and odom.snapshot()[-1].twist.twist.linear.x > 0.15,
+                 "the platform moving", proc=sim)
+        procs.stop(relay)
+        sim.wait(PATIENCE * 5)
+    finally:
+        for p in (relay, node, sim):
+            if p.poll() is None:
+                procs.stop(p)
+
+
 def assert_stopped_within_the_braking_bound(states: Sequence[dict[str, Any]],
                                             odom: Sequence[Any],
                                             seconds: Callable[[Any], float],

@@ -18,6 +18,7 @@ from _transport import (
     Inbox,
     assert_on_the_path_of_the_loop,
     assert_stopped_within_the_braking_bound,
+    cut_the_scans_while_driving,
     wait_for,
 )
 from geometry_msgs.msg import Twist
@@ -258,14 +259,8 @@ def test_killing_the_scan_publisher_stops_the_platform_within_the_braking_bound(
     node, sim = _run_sim(master, ns, tmp_path, "--set", "sim.t_max=5.0",
                          scan_topic="scan_raw")
     try:
-        wait_for(lambda: len(odom) and odom.snapshot()[-1].twist.twist.linear.x > 0.15,
-                 "the platform moving", proc=sim)
-        master.stop(relay)
-        sim.wait(PATIENCE * 5)
+        cut_the_scans_while_driving(master, relay, node, sim, odom)
     finally:
-        for p in (relay, node, sim):
-            if p.poll() is None:
-                master.stop(p)
         for s in subs:
             s.unregister()
         master.set_param("/use_sim_time", False)

@@ -23,6 +23,7 @@ from _transport import (
     Inbox,
     assert_on_the_path_of_the_loop,
     assert_stopped_within_the_braking_bound,
+    cut_the_scans_while_driving,
     wait_for,
 )
 from cyclonedds.builtin import (
@@ -240,15 +241,7 @@ def test_killing_the_scan_publisher_stops_the_platform_within_the_braking_bound(
         "relay.py")), "/scan_raw", "/scan"])
     node, sim = run_doorway(domain, tmp_path, "--set", "sim.t_max=5.0",
                             scan_topic="scan_raw")
-    try:
-        wait_for(lambda: len(odom) and odom.snapshot()[-1].twist.twist.linear.x > 0.15,
-                 "the platform moving", proc=sim)
-        domain.stop(relay)
-        sim.wait(PATIENCE * 5)
-    finally:
-        for p in (relay, node, sim):
-            if p.poll() is None:
-                domain.stop(p)
+    cut_the_scans_while_driving(domain, relay, node, sim, odom)
     assert_stopped_within_the_braking_bound(state.snapshot(), odom.snapshot(), M.seconds, sc)
 
 
