@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 import os
 
-# Headless: no window, no sound card. Must be set before pygame is imported anywhere.
+# Headless: no window, no sound card, for every test module here (pytest imports this file
+# before them). Must be set before pygame is imported anywhere.
 os.environ["SDL_VIDEODRIVER"] = "dummy"
 os.environ["SDL_AUDIODRIVER"] = "dummy"
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")

@@ -2,20 +2,16 @@
 
 from __future__ import annotations
 
-import os
 import warnings
 
-os.environ["SDL_VIDEODRIVER"] = "dummy"
-os.environ["SDL_AUDIODRIVER"] = "dummy"
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
 
-import gymnasium  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-from gymnasium.utils.env_checker import check_env  # noqa: E402
-
-from mpcshare.drive import ReplaySource  # noqa: E402
-from mpcshare.gym import ENV_ID, SharedControlEnv  # noqa: E402
-from mpcshare.runspec import RunSpec  # noqa: E402
+from mpcshare.drive import ReplaySource
+from mpcshare.gym import ENV_ID, SharedControlEnv
+from mpcshare.runspec import RunSpec
 
 
 def _same(a, b):

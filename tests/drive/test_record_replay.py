@@ -9,24 +9,21 @@ import os
 import subprocess
 import sys
 
-os.environ["SDL_VIDEODRIVER"] = "dummy"
-os.environ["SDL_AUDIODRIVER"] = "dummy"
+import pytest
 
-import pytest  # noqa: E402
-
-from mpcshare.cli import main  # noqa: E402
-from mpcshare.drive import (  # noqa: E402
+from mpcshare.cli import main
+from mpcshare.drive import (
     ReplaySource,
     Session,
     compare_traces,
     drive_session,
     read_session,
 )
-from mpcshare.drive.record import session_header, session_scenario  # noqa: E402
-from mpcshare.loop import TRACE_COLUMNS  # noqa: E402
-from mpcshare.runner import SUMMARY_KEYS, trace_csv  # noqa: E402
-from mpcshare.runspec import RunSpec  # noqa: E402
-from mpcshare.scenario import builtin_scenarios, load_scenario  # noqa: E402
+from mpcshare.drive.record import session_header, session_scenario
+from mpcshare.loop import TRACE_COLUMNS
+from mpcshare.runner import SUMMARY_KEYS, trace_csv
+from mpcshare.runspec import RunSpec
+from mpcshare.scenario import builtin_scenarios, load_scenario
 
 N = 40
 

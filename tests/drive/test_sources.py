@@ -2,16 +2,11 @@
 
 from __future__ import annotations
 
-import os
+import numpy as np
+import pygame
+import pytest
 
-os.environ["SDL_VIDEODRIVER"] = "dummy"
-os.environ["SDL_AUDIODRIVER"] = "dummy"
-
-import numpy as np  # noqa: E402
-import pygame  # noqa: E402
-import pytest  # noqa: E402
-
-from mpcshare.drive.joystick import (  # noqa: E402
+from mpcshare.drive.joystick import (
     JoystickSource,
     KeyboardSource,
     apply_deadzone,

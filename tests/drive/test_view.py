@@ -2,16 +2,11 @@
 
 from __future__ import annotations
 
-import os
+import numpy as np
+import pygame
 
-os.environ["SDL_VIDEODRIVER"] = "dummy"
-os.environ["SDL_AUDIODRIVER"] = "dummy"
-
-import numpy as np  # noqa: E402
-import pygame  # noqa: E402
-
-from mpcshare.drive import drive_session  # noqa: E402
-from mpcshare.drive.view import (  # noqa: E402
+from mpcshare.drive import drive_session
+from mpcshare.drive.view import (
     ARROW_H,
     ARROW_U,
     HITS,
@@ -21,7 +16,7 @@ from mpcshare.drive.view import (  # noqa: E402
     DriveView,
     perception_classes,
 )
-from mpcshare.scenario import load_scenario  # noqa: E402
+from mpcshare.scenario import load_scenario
 
 
 def _pixels(path):
