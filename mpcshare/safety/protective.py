@@ -50,6 +50,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from mpcshare.footprint import body_frame
+
 if TYPE_CHECKING:
     from mpcshare.execution.params import PlatformParams
     from mpcshare.world.scan import LaserScan
@@ -179,12 +181,9 @@ def point_clearances(
     """
     poses = np.asarray(poses, dtype=float).reshape(-1, 3)
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
-    c = np.cos(poses[:, 2])[:, None]
-    s = np.sin(poses[:, 2])[:, None]
-    dx = pts[None, :, 0] - poses[:, 0:1]
-    dy = pts[None, :, 1] - poses[:, 1:2]
-    qx = np.abs(c * dx + s * dy) - half_length
-    qy = np.abs(c * dy - s * dx) - half_width
+    bx, by = body_frame(poses, pts)
+    qx = np.abs(bx) - half_length
+    qy = np.abs(by) - half_width
     outside = np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0))
     inside = np.minimum(np.maximum(qx, qy), 0.0)
     return outside + inside

@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mpcshare.execution.params import PlatformParams
-from mpcshare.footprint import box_clearances
+from mpcshare.footprint import body_frame, box_clearances
 
 #: Points farther than this [m] beyond the footprint's circumcircle (and the margin) from
 #: every pose of the guess and of the reference are not constrained in that step's QPs (the
@@ -214,12 +214,7 @@ def heading_profile(x0: np.ndarray, speed: float, direction: float, u0: tuple[fl
 def face_values(poses: np.ndarray, points: np.ndarray, half_length: float,
                 half_width: float) -> np.ndarray:
     """(P, n, 4) signed distances of every point beyond each face's line, per pose."""
-    c = np.cos(poses[:, 2])[:, None]
-    s = np.sin(poses[:, 2])[:, None]
-    dx = points[None, :, 0] - poses[:, 0:1]
-    dy = points[None, :, 1] - poses[:, 1:2]
-    bx = c * dx + s * dy
-    by = c * dy - s * dx
+    bx, by = body_frame(poses, points)
     return np.stack([bx - half_length, -bx - half_length, by - half_width, -by - half_width],
                     axis=-1)
 
@@ -485,12 +480,7 @@ class PredictiveProblem:
             return pts, faces, lower
         box0 = self.box0[keep]
         hl, hw = self.half_length, self.half_width
-        c = np.cos(poses[:, 2])[:, None]
-        s = np.sin(poses[:, 2])[:, None]
-        dx = near[None, :, 0] - poses[:, 0:1]
-        dy = near[None, :, 1] - poses[:, 1:2]
-        bx = c * dx + s * dy
-        by = c * dy - s * dx
+        bx, by = body_frame(poses, near)
         ex = np.abs(bx) - hl
         ey = np.abs(by) - hw
         lateral = ey > ex
