@@ -26,6 +26,7 @@ import numpy as np
 
 from mpcshare import plotting
 from mpcshare.analysis import outcome_rate, wilson_interval
+from mpcshare.limitation import CLEARANCE, ditch
 from mpcshare.markdown import dict_table
 from mpcshare.runner import describe, simulate
 from mpcshare.scenario import read_toml
@@ -42,27 +43,8 @@ PAPER: tuple[str, ...] = ()
 #: (mu_human = 5 weighs the person's stick as much as VFH+'s target, mu1 = 5): the scheme
 #: ``paper-stick`` of :mod:`mpcshare.schemes`, its one definition.
 FIX: tuple[str, ...] = get_scheme("paper-stick").settings
-#: The sequencer's clearance constraints: a QP backend, centre kept 0.3 m from laser points
-#: (at most the 0.325 m half-width of the paper's doorway, or the doorway cannot be passed).
-CLEARANCE: tuple[str, ...] = ("sequencer.backend=osqp", "sequencer.clearance=0.3")
-
-#: The ditch H of the scenario file: from x = 0.8 to 4.0 m, 0.75 m wide.
-DITCH_X = (0.8, 4.0)
-DITCH_WIDTH = 0.75
-
-
-def ditch(edge: float) -> tuple[str, ...]:
-    """The overrides that put H's near edge ``edge`` [m] left of the path.
-
-    The person's perception of H (``human.dangers``, H's outline in the built-in scenario)
-    moves with it.
-    """
-    x0, x1 = DITCH_X
-    y0, y1 = edge, edge + DITCH_WIDTH
-    v = f"[[{x0}, {y0:.4f}], [{x1}, {y0:.4f}], [{x1}, {y1:.4f}], [{x0}, {y1:.4f}]]"
-    return (f"obstacles.H.vertices={v}", f"human.dangers=[{v}]")
-
-
+# The sequencer's clearance constraints (CLEARANCE) and the ditch's placement (ditch) are
+# data in mpcshare.limitation, which the tests read too.
 #: The ditch moved 5 m to the left, out of every path: a control without the limitation.
 NO_DITCH = ditch(5.45)
 

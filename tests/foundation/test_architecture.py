@@ -45,6 +45,7 @@ BASE = frozenset({
     "footprint",  # the footprint's clearance to points (deliberative and sequencer)
     "predictive_params",  # the predictive scheme's parameters (its mediator and sequencer)
     "laser_preset",  # laser presets: the [laser] table a scenario's laser.preset names
+    "limitation",  # fig. 9's settings as data (its figure, studies and tests read them)
 })
 
 #: Part -> the parts directly below it that it may import (and, through them, theirs).

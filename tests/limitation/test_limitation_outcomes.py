@@ -15,13 +15,15 @@ import numpy as np
 import pytest
 
 from mpcshare.analysis import Z95, wilson_interval
-from mpcshare.cli.figures import load_experiment
+from mpcshare.limitation import CLEARANCE, ditch
 from mpcshare.runner import simulate
-from mpcshare.scenario import load_scenario
+from mpcshare.scenario import load_scenario, read_toml
 from mpcshare.schemes import get_scheme
+from mpcshare.sweep import load_spec, spec_from_dict
 from mpcshare.world.obstacles import Hole, Polygon
 
-FIG9 = load_experiment(Path(__file__).resolve().parents[2] / "experiments" / "fig9_limitation.py")
+#: Fig. 9's Monte Carlo: the ditch's offset and the person's steering, as the figure draws.
+MC_SPEC = Path(__file__).resolve().parents[2] / "experiments" / "sweeps" / "fig9_montecarlo.toml"
 FIX = list(get_scheme("paper-stick").settings)  # fig. 9's FIX is this scheme
 SC = "paper-limitation"
 
@@ -81,7 +83,7 @@ def test_the_person_steered_away_in_both_runs(paper, ours):
 
 
 @pytest.mark.parametrize("name, overrides", [
-    ("clearance constraints alone", list(FIG9.CLEARANCE)),
+    ("clearance constraints alone", list(CLEARANCE)),
     ("mu_human on U_h's motion direction", ["anm.vfh.method=vfh+", "anm.vfh.mu_human=5"]),
     ("plain VFH+", ["anm.vfh.method=vfh+"]),
     ("ours with a person who does not react", FIX + ["human.avoid_distance=0"]),
@@ -92,7 +94,7 @@ def test_what_does_not_keep_the_platform_out_of_the_ditch(name, overrides):
 
 
 def test_ours_with_clearance_constraints_still_reaches_e():
-    _, s = simulate(SC, "collaborative", 0, FIX + list(FIG9.CLEARANCE))
+    _, s = simulate(SC, "collaborative", 0, FIX + list(CLEARANCE))
     assert s["termination"] == "goal", s
 
 
@@ -108,21 +110,21 @@ def test_wilson_interval_analytic_values():
 
 
 def test_monte_carlo_draws_are_seeded_and_inside_their_ranges():
-    # The draws are the spec's (experiments/sweeps/fig9_montecarlo.toml), the same under both
-    # schemes; tests/sweep/test_spec_derived.py checks them against the legacy draws.
-    sweeps = FIG9.mc_sweeps()
-    a, b = sweeps["paper"].draws, sweeps["ours"].draws
+    # The draws are the spec's, the same whatever scheme's settings the figure adds as its
+    # [set]; tests/sweep/test_spec_derived.py checks them against the legacy draws.
+    mc = load_spec(MC_SPEC)
+    ours = spec_from_dict({**read_toml(MC_SPEC), "set": FIX}, str(MC_SPEC), MC_SPEC.parent)
+    a, b = mc.draws, ours.draws
     assert a == b and len(a) == 200
-    ranges = FIG9.mc_ranges(sweeps["ours"])
-    assert list(ranges) == ["edge", "avoid_turn", "avoid_distance", "lookahead"]
+    assert list(mc.variables) == ["edge", "avoid_turn", "avoid_distance", "lookahead"]
     for d in a:
-        for k, (lo, hi) in ranges.items():
-            assert lo <= d[k] <= hi
+        for k in mc.variables:
+            assert mc.random[k].low <= d[k] <= mc.random[k].high
 
 
 def test_the_ditch_override_moves_the_hole_and_its_perception_together():
-    sc = load_scenario(SC, list(FIG9.ditch(0.6)))
+    sc = load_scenario(SC, list(ditch(0.6)))
     h = next(o for o in sc.obstacles if o.id == "H")
     assert min(v[1] for v in h.vertices) == pytest.approx(0.6)
     assert [list(map(tuple, d)) for d in sc.human.dangers] == [list(map(tuple, h.vertices))]
-    assert load_scenario(SC, list(FIG9.ditch(0.45))) == load_scenario(SC)
+    assert load_scenario(SC, list(ditch(0.45))) == load_scenario(SC)
