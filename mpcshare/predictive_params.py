@@ -11,8 +11,7 @@ from typing import Annotated, Literal
 
 from pydantic import ConfigDict, Field
 
-NonNeg = Annotated[float, Field(ge=0)]
-Pos = Annotated[float, Field(gt=0)]
+from mpcshare.param_types import NonNeg, Pos
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ from typing import Annotated, Literal
 
 from pydantic import ConfigDict, Field
 
-Pos = Annotated[float, Field(gt=0)]
+from mpcshare.param_types import Pos
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,6 @@ from pydantic import ConfigDict
 
 from mpcshare.generate.scene import (
     Draft,
-    Frac,
-    Pos,
     Range,
     SceneParams,
     box_vertices,
@@ -23,6 +21,7 @@ from mpcshare.generate.scene import (
     draw_scene,
     half_diagonal,
 )
+from mpcshare.param_types import Frac, Pos
 from mpcshare.scenario import Scenario
 
 WALL = 0.1  # [m] thickness of corridor walls

@@ -11,8 +11,6 @@ from pydantic import ConfigDict, Field
 
 from mpcshare.generate.scene import (
     Draft,
-    Frac,
-    Pos,
     Range,
     SceneParams,
     check_ranges,
@@ -21,6 +19,7 @@ from mpcshare.generate.scene import (
     draw_scene,
     half_diagonal,
 )
+from mpcshare.param_types import Frac, Pos
 from mpcshare.scenario import Scenario
 
 

@@ -19,6 +19,7 @@ from pydantic import ConfigDict, Field
 
 from mpcshare.execution.params import PlatformParams
 from mpcshare.execution.plant import Unicycle
+from mpcshare.param_types import Pos
 from mpcshare.scenario import Scenario, scenario_from_dict
 from mpcshare.world.obstacles import Hole
 from mpcshare.world.params import LaserParams
@@ -29,12 +30,6 @@ Range = tuple[float, float]
 
 
 Perception = Literal["laser", "human", "both"]
-
-
-Pos = Annotated[float, Field(gt=0)]
-
-
-Frac = Annotated[float, Field(ge=0, le=1)]
 
 
 TALL = (0.6, 1.2)  # [m] heights of obstacles that cross the scan plane

@@ -46,10 +46,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
-from pydantic import ConfigDict, Field
+from pydantic import ConfigDict
 
 from mpcshare.generate.scene import (
     GenerationError,
@@ -58,6 +58,7 @@ from mpcshare.generate.scene import (
     finish_scene,
     human_world,
 )
+from mpcshare.param_types import Frac
 from mpcshare.runspec import RunSpec
 from mpcshare.scenario import Scenario, scenario_from_dict
 
@@ -65,7 +66,6 @@ __all__ = ["HAZARDS", "LAYOUTS", "Leg", "Pair", "TwoPerceptionParams", "draw_cho
            "draw_pair", "generate_two_perception", "passable_alone", "scene_tags"]
 
 Range = tuple[float, float]
-_Frac = Annotated[float, Field(ge=0, le=1)]
 LAYOUTS = ("open", "corridor", "doorway", "L")
 HAZARDS = ("hole", "drop-off", "stairwell", "kerb")
 _WALL = 0.1  # [m] wall thickness
@@ -144,7 +144,7 @@ class TwoPerceptionParams:
     avoid_turn: Range = (0.3, 1.0)
     avoid_distance: Range = (0.5, 1.5)
     avoid_margin: Range = (0.02, 0.10)
-    p_corner_cut: _Frac = 0.5
+    p_corner_cut: Frac = 0.5
     corner_margin: Range = (0.0, 0.15)
     check_passable: bool = True
     scene: SceneParams = SceneParams(max_tries=40)

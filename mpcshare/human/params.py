@@ -7,7 +7,7 @@ from typing import Annotated
 
 from pydantic import ConfigDict, Field
 
-NonNeg = Annotated[float, Field(ge=0)]
+from mpcshare.param_types import NonNeg
 
 
 @dataclass(frozen=True)

@@ -14,9 +14,9 @@ from typing import Annotated, Any, Literal
 
 from pydantic import ConfigDict, Field
 
+from mpcshare.param_types import Pos
 from mpcshare.world._geometry import polygon_problem
 
-Pos = Annotated[float, Field(gt=0)]
 Point = tuple[float, float]
 
 #: What a positive obstacle's surface does to the laser (``laser_return``): ``diffuse``

@@ -43,6 +43,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from mpcshare.execution.params import PlatformParams
 from mpcshare.execution.plant import Unicycle
+from mpcshare.param_types import Pos
 from mpcshare.world._geometry import points_in_polygon, polygon_edges
 from mpcshare.world.obstacles import Circle, Doorway, GridMap, Hole, Polygon
 from mpcshare.world.world import World
@@ -50,7 +51,6 @@ from mpcshare.world.world import World
 __all__ = ["RouteParams", "plan_route", "route_clearance", "route_poses", "solid_world"]
 
 Point = tuple[float, float]
-_Pos = Annotated[float, Field(gt=0)]
 
 
 @dataclass(frozen=True)
@@ -80,12 +80,12 @@ class RouteParams:
 
     __pydantic_config__ = ConfigDict(extra="forbid")
     clearance: Annotated[float, Field(ge=0)] = 0.10
-    resolution: _Pos = 0.05
+    resolution: Pos = 0.05
     prefer: Annotated[float, Field(ge=0)] = 0.2
     weight: Annotated[float, Field(ge=0)] = 2.0
-    border: _Pos = 1.0
-    step: _Pos = 0.05
-    turn_step: _Pos = math.radians(5.0)
+    border: Pos = 1.0
+    step: Pos = 0.05
+    turn_step: Pos = math.radians(5.0)
 
 
 def solid_world(world: World) -> World:

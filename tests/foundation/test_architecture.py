@@ -46,6 +46,7 @@ BASE = frozenset({
     "predictive_params",  # the predictive scheme's parameters (its mediator and sequencer)
     "laser_preset",  # laser presets: the [laser] table a scenario's laser.preset names
     "limitation",  # fig. 9's settings as data (its figure, studies and tests read them)
+    "param_types",  # the bounded numbers (Pos, NonNeg, Frac) of every parameter dataclass
 })
 
 #: Part -> the parts directly below it that it may import (and, through them, theirs).
