@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-SOLVED = "solved"
+from mpcshare.sequencer.solution import SOLVED  # the one status that means optimal
 
 
 @dataclass(frozen=True, eq=False)
