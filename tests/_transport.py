@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import subprocess
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -55,6 +56,41 @@ class Inbox:
     def snapshot(self) -> list[Any]:
         with self.lock:
             return list(self.msgs)
+
+
+def wait_for_the_run(procs: Any, sim: Any, node: Any) -> None:
+    """Wait for the simulated run ``sim`` to end (fail after 5 ``PATIENCE``), then end the
+    ``node`` by ``procs.stop`` (its id), pass or fail."""
+    try:
+        sim.wait(PATIENCE * 5)
+    except subprocess.TimeoutExpired:
+        pytest.fail("the simulated run did not end")
+    finally:
+        procs.stop(node)
+
+
+def assert_a_silent_stick_stops_the_platform(probe: Any) -> None:
+    """The stick's publisher goes silent while the platform drives: every tick later than
+    the joystick timeout after the last sample the node got is joystick_stale with a zero
+    twist, and so are the last three twists.
+
+    ``probe`` plays the robot: ``period(joy=..., joy_on=...)``, ``cmd`` (an :class:`Inbox`
+    of twists), ``states()`` (the node's decoded states) and ``sc`` (its scenario).
+    """
+    for _ in range(10):
+        probe.period(joy=(0.0, 0.8))
+    assert any(m.linear.x > 0.02 for m in probe.cmd.snapshot()[-5:])
+    for _ in range(10):
+        probe.period(joy_on=False)  # the stick's driver has died
+    states = probe.states()
+    last_joy = max(s["joy_stamp"] for s in states if s["joy_stamp"] is not None)
+    timeout = probe.sc.safety.joystick_timeout
+    later = [s for s in states if s["t"] > last_joy + timeout + 1e-6]
+    assert later, "ticks after the timeout"
+    assert all("joystick_stale" in s["fault"] and s["v"] == 0.0 and s["omega"] == 0.0
+               for s in later), later
+    tail = probe.cmd.snapshot()[-3:]
+    assert all(m.linear.x == 0.0 and m.angular.z == 0.0 for m in tail)
 
 
 def assert_on_the_path_of_the_loop(out: Path, ref: Any, periods: int = 0,

@@ -11,16 +11,10 @@ import math
 import subprocess
 import sys
 
+import _transport as transport
 import pytest
 import rospy
-from _transport import (
-    PATIENCE,
-    Inbox,
-    assert_on_the_path_of_the_loop,
-    assert_stopped_within_the_braking_bound,
-    cut_the_scans_while_driving,
-    wait_for,
-)
+from _transport import PATIENCE, Inbox, wait_for
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Joy
@@ -69,15 +63,12 @@ def test_paper_doorway_through_ros_reaches_the_goal_on_the_path_of_mpcshare_run(
     node, sim = _run_sim(master, ns, tmp_path,
                          node_args=("--scheme", scheme, *(f"--set={o}" for o in over)))
     try:
-        sim.wait(PATIENCE * 5)
-    except subprocess.TimeoutExpired:
-        pytest.fail("the simulated run did not end")
+        transport.wait_for_the_run(master, sim, node)
     finally:
-        master.stop(node)
         master.set_param("/use_sim_time", False)
     ref = Loop(load_scenario("paper-doorway", over), predictive=scheme == "predictive").run()
     assert ref.termination == "goal"
-    assert_on_the_path_of_the_loop(tmp_path / "out", ref, periods=3)
+    transport.assert_on_the_path_of_the_loop(tmp_path / "out", ref, periods=3)
 
 
 class Probe:
@@ -158,20 +149,9 @@ def wall_node(request, master, ns):
 
 
 def test_a_stale_joy_gives_a_zero_cmd_vel_within_the_timeout(wall_node):
-    node, probe = wall_node
-    for _ in range(10):
-        probe.period(joy=(0.0, 0.8))
-    assert any(m.linear.x > 0.02 for m in probe.cmd.snapshot()[-5:])
-    last_joy = probe.states()[-1]["t"]
-    for _ in range(10):
-        probe.period(joy_on=False)  # the stick's driver has died
-    timeout = probe.sc.safety.joystick_timeout
-    later = [s for s in probe.states() if s["t"] > last_joy + timeout + 0.05]
-    assert later, "ticks after the timeout"
-    assert all("joystick_stale" in s["fault"] and s["v"] == 0.0 and s["omega"] == 0.0
-               for s in later)
-    tail = probe.cmd.snapshot()[-3:]
-    assert all(m.linear.x == 0.0 and m.angular.z == 0.0 for m in tail)
+    """The stick's publisher goes silent: every tick later than the joystick timeout after
+    its last sample is joystick_stale with a zero twist (as through DDS)."""
+    transport.assert_a_silent_stick_stops_the_platform(wall_node[1])
 
 
 #: A scan goes stale after 10 periods here (2 by default): ticks of the watchdog come
@@ -197,9 +177,10 @@ def test_a_scan_whose_ranges_do_not_match_its_angles_is_neither_stored_nor_used(
     for _ in range(5):
         probe.period(joy=(0.0, 0.5))
     good = probe.good_stamp
+    n = len(probe.state)
     probe.period(joy=(0.0, 0.5), n_ranges=ranges)
     for _ in range(100):  # 10 s of periods without a scan: stale after 1 s
-        if any("scan_stale" in s["fault"] for s in probe.states()):
+        if any("scan_stale" in s["fault"] for s in probe.states()[n:]):
             break
         probe.period(joy=(0.0, 0.5), scan=False)
     st = probe.states()
@@ -259,13 +240,14 @@ def test_killing_the_scan_publisher_stops_the_platform_within_the_braking_bound(
     node, sim = _run_sim(master, ns, tmp_path, "--set", "sim.t_max=5.0",
                          scan_topic="scan_raw")
     try:
-        cut_the_scans_while_driving(master, relay, node, sim, odom)
+        transport.cut_the_scans_while_driving(master, relay, node, sim, odom)
     finally:
         for s in subs:
             s.unregister()
         master.set_param("/use_sim_time", False)
     states = [json.loads(m.data) for m in state.snapshot()]
-    assert_stopped_within_the_braking_bound(states, odom.snapshot(), lambda s: s.to_sec(), sc)
+    transport.assert_stopped_within_the_braking_bound(states, odom.snapshot(),
+                                                      lambda s: s.to_sec(), sc)
 
 
 @pytest.mark.parametrize("arg", ["--set=safety.nope=1", "_safety/joystick_timeout:=-1.0",

@@ -16,16 +16,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+import _transport as transport
 import numpy as np
 import pytest
-from _transport import (
-    PATIENCE,
-    Inbox,
-    assert_on_the_path_of_the_loop,
-    assert_stopped_within_the_braking_bound,
-    cut_the_scans_while_driving,
-    wait_for,
-)
+from _transport import PATIENCE, Inbox, wait_for
 from cyclonedds.builtin import (
     BuiltinDataReader,
     BuiltinTopicDcpsPublication,
@@ -94,14 +88,9 @@ def test_paper_doorway_through_dds_reaches_the_goal_on_the_path_of_mpcshare_run(
     over = ("predictive.deadline=0",)  # no wall-clock deadline: load-independent plans
     node, sim = run_doorway(domain, tmp_path,
                             node_args=("--scheme", scheme, *(f"--set={o}" for o in over)))
-    try:
-        sim.wait(PATIENCE * 5)
-    except subprocess.TimeoutExpired:
-        pytest.fail("the simulated run did not end")
-    finally:
-        domain.stop(node)
+    transport.wait_for_the_run(domain, sim, node)
     ref = RunSpec("paper-doorway", overrides=over, scheme=scheme).make_loop().run()
-    assert_on_the_path_of_the_loop(tmp_path / "out", ref)
+    transport.assert_on_the_path_of_the_loop(tmp_path / "out", ref)
 
 
 # -- the node on wall time, the test as the robot ---------------------------------------------
@@ -165,20 +154,7 @@ def test_a_silent_stick_gives_a_zero_cmd_vel_within_the_timeout(wall_node):
     its last sample is joystick_stale with a zero twist. (Break: a larger
     joystick_timeout in the supervisor's check, and ticks after it still move.)
     """
-    node, probe = wall_node
-    for _ in range(10):
-        probe.period(joy=(0.0, 0.8))
-    assert any(m.linear.x > 0.02 for m in probe.cmd.snapshot()[-5:])
-    last_joy = probe.states()[-1]["joy_stamp"]
-    for _ in range(10):
-        probe.period(joy_on=False)
-    timeout = probe.sc.safety.joystick_timeout
-    later = [s for s in probe.states() if s["t"] > last_joy + timeout + 1e-6]
-    assert later, "ticks after the timeout"
-    assert all("joystick_stale" in s["fault"] and s["v"] == 0.0 and s["omega"] == 0.0
-               for s in later)
-    tail = probe.cmd.snapshot()[-3:]
-    assert all(m.linear.x == 0.0 and m.angular.z == 0.0 for m in tail)
+    transport.assert_a_silent_stick_stops_the_platform(wall_node[1])
 
 
 def test_malformed_samples_are_rejected_and_counted_and_the_node_keeps_running(wall_node):
@@ -241,8 +217,9 @@ def test_killing_the_scan_publisher_stops_the_platform_within_the_braking_bound(
         "relay.py")), "/scan_raw", "/scan"])
     node, sim = run_doorway(domain, tmp_path, "--set", "sim.t_max=5.0",
                             scan_topic="scan_raw")
-    cut_the_scans_while_driving(domain, relay, node, sim, odom)
-    assert_stopped_within_the_braking_bound(state.snapshot(), odom.snapshot(), M.seconds, sc)
+    transport.cut_the_scans_while_driving(domain, relay, node, sim, odom)
+    transport.assert_stopped_within_the_braking_bound(state.snapshot(), odom.snapshot(),
+                                                      M.seconds, sc)
 
 
 @pytest.mark.parametrize("argv,env", [
