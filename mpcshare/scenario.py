@@ -29,7 +29,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, model_validator
 
@@ -39,6 +39,7 @@ from mpcshare.execution.params import ControllerParams, PlatformParams
 from mpcshare.human.params import HumanParams
 from mpcshare.inputs import LIMITS, describe_size, read_input
 from mpcshare.laser_preset import apply_laser_preset
+from mpcshare.param_types import NonNeg, Pos
 from mpcshare.predictive_params import PredictiveParams
 from mpcshare.safety.faults import FaultKind
 from mpcshare.safety.params import SafetyParams
@@ -70,8 +71,8 @@ class FaultSpec:
 
     __pydantic_config__ = ConfigDict(extra="forbid")
     kind: FaultKind
-    start: Annotated[float, Field(ge=0)] = 0.0
-    duration: Annotated[float, Field(gt=0)] = math.inf
+    start: NonNeg = 0.0
+    duration: Pos = math.inf
 
 
 #: Largest |value| of any other number in a scenario: far above every meaningful gain,

@@ -7,6 +7,8 @@ from typing import Annotated
 
 from pydantic import ConfigDict, Field
 
+from mpcshare.param_types import Pos
+
 #: Longest run in [s] (an hour of driving).
 MAX_T = 3600.0
 #: Most control periods of one run (``t_max / T``): each is one trace record.
@@ -32,7 +34,7 @@ class SimParams:
     __pydantic_config__ = ConfigDict(extra="forbid")
     T: Annotated[float, Field(ge=1e-3, le=10)] = 0.1  # >= 1 ms: a real controller's floor
     t_max: Annotated[float, Field(gt=0, le=MAX_T)] = 120.0
-    goal_tolerance: Annotated[float, Field(gt=0)] = 0.25
+    goal_tolerance: Pos = 0.25
 
     def __post_init__(self) -> None:
         if self.t_max / self.T > MAX_STEPS:

@@ -7,7 +7,7 @@ from typing import Annotated, Literal
 
 from pydantic import ConfigDict, Field
 
-from mpcshare.param_types import NonNeg, Pos
+from mpcshare.param_types import Frac, NonNeg, Pos
 
 
 @dataclass(frozen=True)
@@ -185,6 +185,6 @@ class MediatorParams:
 
     __pydantic_config__ = ConfigDict(extra="forbid")
     C: Pos = 0.5
-    P0: Annotated[float, Field(ge=0, le=1)] = 0.6
+    P0: Frac = 0.6
     lookahead: Pos = 3.0
     margin: NonNeg = 0.02

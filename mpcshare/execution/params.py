@@ -7,7 +7,7 @@ from typing import Annotated, Literal
 
 from pydantic import ConfigDict, Field
 
-from mpcshare.param_types import Pos
+from mpcshare.param_types import NonNeg, Pos
 
 
 @dataclass(frozen=True)
@@ -108,5 +108,5 @@ class ControllerParams:
     k_alpha: Pos = 6.0
     drive_angle: Annotated[float, Field(gt=0, lt=1.5707963267948966)] = 0.5
     lateral_angle: Annotated[float, Field(gt=0, lt=1.5707963267948966)] = 0.7853981633974483
-    max_tracking_turn: Annotated[float, Field(gt=0)] = 1.0471975511965976
-    position_tolerance: Annotated[float, Field(ge=0)] = 0.005
+    max_tracking_turn: Pos = 1.0471975511965976
+    position_tolerance: NonNeg = 0.005

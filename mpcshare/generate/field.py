@@ -19,7 +19,7 @@ from mpcshare.generate.scene import (
     draw_scene,
     half_diagonal,
 )
-from mpcshare.param_types import Frac, Pos
+from mpcshare.param_types import Frac, NonNeg, Pos
 from mpcshare.scenario import Scenario
 
 
@@ -66,7 +66,7 @@ class FieldParams:
     __pydantic_config__ = ConfigDict(extra="forbid")
     length: Range = (5.0, 8.0)
     width: Pos = 4.0
-    goal_offset: Annotated[float, Field(ge=0)] = 0.5
+    goal_offset: NonNeg = 0.5
     heading_jitter: Annotated[float, Field(ge=0, le=math.pi)] = 0.3
     n_obstacles: tuple[int, int] = (3, 8)
     size: Range = (0.2, 0.6)
@@ -75,9 +75,9 @@ class FieldParams:
     p_human: Frac = 0.25
     p_hole: Frac = 0.5
     on_line: Frac = 0.6
-    line_spread: Annotated[float, Field(ge=0)] = 0.3
-    keep_out: Annotated[float, Field(ge=0)] = 0.5
-    gap: Annotated[float, Field(ge=0)] = 0.05
+    line_spread: NonNeg = 0.3
+    keep_out: NonNeg = 0.5
+    gap: NonNeg = 0.05
     driver: Literal["route", "straight"] = "route"
     scene: SceneParams = SceneParams()
 

@@ -19,7 +19,7 @@ from pydantic import ConfigDict, Field
 
 from mpcshare.execution.params import PlatformParams
 from mpcshare.execution.plant import Unicycle
-from mpcshare.param_types import Pos
+from mpcshare.param_types import NonNeg, Pos
 from mpcshare.scenario import Scenario, scenario_from_dict
 from mpcshare.world.obstacles import Hole
 from mpcshare.world.params import LaserParams
@@ -72,8 +72,8 @@ class SceneParams:
     laser: LaserParams = LaserParams()
     speed: Pos = 0.3
     lookahead: Pos = 1.0
-    tremor_amplitude: Annotated[float, Field(ge=0)] = 0.0
-    clearance: Annotated[float, Field(ge=0)] = 0.10
+    tremor_amplitude: NonNeg = 0.0
+    clearance: NonNeg = 0.10
     time_factor: Annotated[float, Field(ge=1)] = 3.0
     t_min: Pos = 30.0
     goal_tolerance: Pos = 0.25

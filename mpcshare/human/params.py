@@ -7,7 +7,7 @@ from typing import Annotated
 
 from pydantic import ConfigDict, Field
 
-from mpcshare.param_types import NonNeg
+from mpcshare.param_types import NonNeg, Pos
 
 
 @dataclass(frozen=True)
@@ -68,10 +68,10 @@ class HumanParams:
 
     __pydantic_config__ = ConfigDict(extra="forbid")
     route: list[tuple[float, float]] = field(default_factory=list)
-    speed: Annotated[float, Field(gt=0)] = 0.3
-    lookahead: Annotated[float, Field(gt=0)] = 0.5
-    waypoint_tolerance: Annotated[float, Field(gt=0)] = 0.3
-    stop_tolerance: Annotated[float, Field(gt=0)] = 0.1
+    speed: Pos = 0.3
+    lookahead: Pos = 0.5
+    waypoint_tolerance: Pos = 0.3
+    stop_tolerance: Pos = 0.1
     deadzone: Annotated[float, Field(ge=0, lt=1)] = 0.05
     tremor_amplitude: NonNeg = 0.0
     tremor_band: tuple[float, float] = (4.0, 8.0)

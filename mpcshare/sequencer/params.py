@@ -7,13 +7,11 @@ from typing import Annotated, Literal
 
 from pydantic import ConfigDict, Field
 
+from mpcshare.param_types import NonNeg, Pos
+
 Triple = tuple[float, float, float]
-PosTriple = tuple[
-    Annotated[float, Field(gt=0)], Annotated[float, Field(gt=0)], Annotated[float, Field(gt=0)]
-]
-NonNegTriple = tuple[
-    Annotated[float, Field(ge=0)], Annotated[float, Field(ge=0)], Annotated[float, Field(ge=0)]
-]
+PosTriple = tuple[Pos, Pos, Pos]
+NonNegTriple = tuple[NonNeg, NonNeg, NonNeg]
 
 
 @dataclass(frozen=True)
@@ -68,5 +66,5 @@ class SequencerParams:
     max_failures: Annotated[int, Field(ge=1)] = 3
     eps: Annotated[float, Field(gt=0, lt=1)] = 1e-6
     max_iter: Annotated[int, Field(ge=1)] = 4000
-    clearance: Annotated[float, Field(ge=0)] | None = None
+    clearance: NonNeg | None = None
     clearance_points: Annotated[int, Field(ge=1, le=32)] = 3

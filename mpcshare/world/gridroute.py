@@ -39,6 +39,7 @@ import numpy as np
 from pydantic import ConfigDict, Field
 from scipy import ndimage
 
+from mpcshare.param_types import NonNeg, Pos
 from mpcshare.world.maps import OccupancyGrid
 
 _SQRT2 = math.sqrt(2.0)
@@ -67,10 +68,10 @@ class GridRouteParams:
     """
 
     __pydantic_config__ = ConfigDict(extra="forbid")
-    r_min: Annotated[float, Field(gt=0)] = 0.4
-    r_pref: Annotated[float, Field(gt=0)] = 0.8
-    weight: Annotated[float, Field(ge=0)] = 3.0
-    spacing: Annotated[float, Field(gt=0)] = 0.5
+    r_min: Pos = 0.4
+    r_pref: Pos = 0.8
+    weight: NonNeg = 3.0
+    spacing: Pos = 0.5
     coarsen: Annotated[int, Field(ge=1, le=8)] = 2
 
 

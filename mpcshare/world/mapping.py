@@ -32,6 +32,7 @@ from typing import Annotated
 import numpy as np
 from pydantic import ConfigDict, Field
 
+from mpcshare.param_types import NonNeg, Pos
 from mpcshare.world.maps import (
     MAX_MAP_CELLS,
     MAX_RESOLUTION,
@@ -79,8 +80,8 @@ class MapParams:
     p_miss: Annotated[float, Field(gt=0, lt=0.5)] = 0.4
     occupied_thresh: Annotated[float, Field(gt=0.5, lt=1)] = 0.65
     free_thresh: Annotated[float, Field(gt=0, lt=0.5)] = 0.196
-    margin: Annotated[float, Field(ge=0)] = 1.0
-    max_clear: Annotated[float, Field(gt=0)] | None = None
+    margin: NonNeg = 1.0
+    max_clear: Pos | None = None
 
 
 @dataclass(frozen=True, eq=False)

@@ -14,7 +14,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import ConfigDict, Field
 
-from mpcshare.param_types import Pos
+from mpcshare.param_types import NonNeg, Pos
 from mpcshare.world._geometry import polygon_problem
 
 Point = tuple[float, float]
@@ -131,7 +131,7 @@ class Doorway:
     height: Pos = 2.0
     perceived_by_human: bool = True
     laser_return: LaserReturn = "diffuse"
-    thickness: Annotated[float, Field(ge=0)] = 0.0
+    thickness: NonNeg = 0.0
 
     def walls(self) -> tuple[tuple[Point, Point], tuple[Point, Point]]:
         """The two walls' centre lines ((start, end), (start, end)) in [m].

@@ -34,16 +34,16 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Annotated, Any
+from typing import Any
 
 import numpy as np
-from pydantic import ConfigDict, Field
+from pydantic import ConfigDict
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from mpcshare.execution.params import PlatformParams
 from mpcshare.execution.plant import Unicycle
-from mpcshare.param_types import Pos
+from mpcshare.param_types import NonNeg, Pos
 from mpcshare.world._geometry import points_in_polygon, polygon_edges
 from mpcshare.world.obstacles import Circle, Doorway, GridMap, Hole, Polygon
 from mpcshare.world.world import World
@@ -79,10 +79,10 @@ class RouteParams:
     """
 
     __pydantic_config__ = ConfigDict(extra="forbid")
-    clearance: Annotated[float, Field(ge=0)] = 0.10
+    clearance: NonNeg = 0.10
     resolution: Pos = 0.05
-    prefer: Annotated[float, Field(ge=0)] = 0.2
-    weight: Annotated[float, Field(ge=0)] = 2.0
+    prefer: NonNeg = 0.2
+    weight: NonNeg = 2.0
     border: Pos = 1.0
     step: Pos = 0.05
     turn_step: Pos = math.radians(5.0)
