@@ -29,8 +29,9 @@ def box_clearances(poses: np.ndarray, points: np.ndarray, half_length: float,
                    half_width: float) -> np.ndarray:
     """(P, n) exact signed distance of every point to every pose's footprint in [m].
 
-    Positive outside (the Euclidean distance to the rectangle), negative inside; the same
-    as :func:`mpcshare.safety.protective.point_clearances`, with fewer temporaries.
+    Positive outside (the Euclidean distance to the rectangle), negative inside (minus the
+    distance to the nearest side). The protective stop's
+    :func:`mpcshare.safety.protective.point_clearances` is this distance.
     """
     bx, by = body_frame(poses, points)
     ex = np.abs(bx) - half_length

@@ -50,7 +50,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from mpcshare.footprint import body_frame
+from mpcshare.footprint import box_clearances
 
 if TYPE_CHECKING:
     from mpcshare.execution.params import PlatformParams
@@ -177,16 +177,13 @@ def point_clearances(
 ) -> np.ndarray:
     """(P, n) signed distance in [m] of every point to every pose's footprint.
 
-    As :func:`footprint_clearance`, before the minimum over the points.
+    As :func:`footprint_clearance`, before the minimum over the points: the footprint's
+    exact distance of :func:`mpcshare.footprint.box_clearances`, which the predictive
+    sequencer and mediator use too, on any array-like input.
     """
     poses = np.asarray(poses, dtype=float).reshape(-1, 3)
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
-    bx, by = body_frame(poses, pts)
-    qx = np.abs(bx) - half_length
-    qy = np.abs(by) - half_width
-    outside = np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0))
-    inside = np.minimum(np.maximum(qx, qy), 0.0)
-    return outside + inside
+    return box_clearances(poses, pts, half_length, half_width)
 
 
 #: Substeps of the position controller's inner loop between two samples of a checked path.

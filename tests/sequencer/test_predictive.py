@@ -199,14 +199,42 @@ def test_face_rows_gradient_matches_finite_differences():
     assert FACE_NORMALS.shape == (4, 2)
 
 
-def test_exact_check_is_the_protective_stops_distance():
-    from mpcshare.safety.protective import point_clearances
+def _edge_distance(poses, pts):
+    """Brute force: (P, n) distance from each point to the four edges of each footprint."""
+    c, s = np.cos(poses[:, 2])[:, None, None], np.sin(poses[:, 2])[:, None, None]
+    a = np.array([[HL, -HW], [HL, HW], [-HL, HW], [-HL, -HW]])
+    cx = poses[:, 0, None, None] + c * a[None, None, :, 0] - s * a[None, None, :, 1]
+    cy = poses[:, 1, None, None] + s * a[None, None, :, 0] + c * a[None, None, :, 1]
+    ex, ey = np.roll(cx, -1, axis=-1) - cx, np.roll(cy, -1, axis=-1) - cy
+    wx, wy = pts[None, :, None, 0] - cx, pts[None, :, None, 1] - cy
+    u = np.clip((wx * ex + wy * ey) / (ex * ex + ey * ey), 0.0, 1.0)
+    return np.hypot(wx - u * ex, wy - u * ey).min(axis=-1)
 
+
+def test_exact_check_is_the_distance_to_the_footprints_edges():
+    """The exact check (box_clearances: the sequencer's, the protective stop's and the
+    mediator's) is the distance to the footprint's four edges, negative inside, at points
+    within 0.1 m of its boundary (corners included) where a sign or a corner error shows.
+    Break tried: the corner distance without the clamp at 0 (``ox = ex``) fails it."""
     rng = np.random.default_rng(0)
-    poses = rng.uniform(-1, 1, (20, 3))
-    pts = rng.uniform(-1.5, 1.5, (30, 2))
-    np.testing.assert_allclose(box_clearances(poses, pts, HL, HW),
-                               point_clearances(poses, pts, HL, HW), atol=1e-12)
+    poses = np.column_stack([rng.uniform(-2, 2, (40, 2)), rng.uniform(-4, 4, 40)])
+    per = 4 * (HL + HW)
+    t = rng.uniform(0, per, 200)  # a point on the boundary, in the body frame ...
+    bx = np.select([t < 2 * HW, t < 2 * HW + 2 * HL, t < 4 * HW + 2 * HL],
+                   [np.full_like(t, HL), HL - (t - 2 * HW), np.full_like(t, -HL)],
+                   -HL + (t - 4 * HW - 2 * HL))
+    by = np.select([t < 2 * HW, t < 2 * HW + 2 * HL, t < 4 * HW + 2 * HL],
+                   [-HW + t, np.full_like(t, HW), HW - (t - 2 * HW - 2 * HL)],
+                   np.full_like(t, -HW))
+    off = rng.uniform(-0.1, 0.1, (2, 200))  # ... moved up to 0.1 m either way
+    for pose in poses:
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        lx, ly = bx + off[0], by + off[1]
+        pts = np.column_stack([pose[0] + c * lx - s * ly, pose[1] + s * lx + c * ly])
+        d = box_clearances(pose[None], pts, HL, HW)[0]
+        inside = (np.abs(lx) < HL) & (np.abs(ly) < HW)
+        np.testing.assert_allclose(np.abs(d), _edge_distance(pose[None], pts)[0], atol=1e-12)
+        assert np.all((d < 0) == inside)
 
 
 # -- the solvers agree ------------------------------------------------------------------
