@@ -14,6 +14,7 @@ Registering a new subcommand is one line in :data:`COMMANDS`.
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib
 import sys
 from collections.abc import Callable, Sequence
@@ -67,6 +68,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@functools.cache
+def _parser() -> argparse.ArgumentParser:
+    """:func:`build_parser`'s parser, built once per process, which :func:`main` parses with.
+
+    Building every subcommand's parser costs about 7 ms of CPU (argparse looks up a
+    translation for each help string), more than the whole of a call that fails on its
+    first check; in-process callers (the hostile-input tests: thousands of calls) pay it
+    once. Parsing leaves the parser as it was (each call gets a fresh namespace), and no
+    parser reads anything at build time that a later call could see changed.
+    """
+    return build_parser()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the exit code."""
     try:
@@ -80,7 +94,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             from mpcshare.cli.ros2 import split_ros_args
 
             argv, ros_args = split_ros_args(argv)
-        args = build_parser().parse_args(argv)
+        args = _parser().parse_args(argv)
         args.ros_args = ros_args
         func: Callable[[argparse.Namespace], int] = args.func
         return int(func(args) or 0)

@@ -86,10 +86,14 @@ def _subparsers(parser) -> dict:
     return {}
 
 
+#: The command line's parser, built once: the cases read their verb's options from it.
+PARSER = build_parser()
+
+
 def subcommand_path(argv: tuple[str, ...] | list[str]) -> tuple[str, ...]:
     """The subcommands that ``mpcshare ARGV`` calls: ``("sweep",)``, ``("ros", "node")``."""
     path: list[str] = []
-    p = build_parser()
+    p = PARSER
     for a in argv:
         sub = _subparsers(p)
         if a not in sub:
@@ -465,7 +469,7 @@ def test_set_values(workspace, key, value):
 # -- 3. argument values, from each verb's parser --------------------------------------------
 
 def _options(path: tuple[str, ...]) -> list[str]:
-    p = build_parser()
+    p = PARSER
     for name in path:
         p = _subparsers(p)[name]
     return [a.option_strings[-1] for a in p._actions
