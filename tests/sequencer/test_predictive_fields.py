@@ -25,15 +25,37 @@ N_FIELDS = 200
 STEPS = 60  # 6 s: 1.8 m at the person's 0.3 m/s, into the boxes on the line
 
 
-def run_field(sc, seed: int) -> tuple[float, float, float]:
-    """(least clearance to a positive obstacle, progress toward the goal [m], final clearance)."""
+_SEQUENCERS: dict = {}
+
+
+def sequencer(sc) -> PredictiveSequencer:
+    """The predictive sequencer for the scene's platform and period, as new.
+
+    One per (platform, T), ``reset()`` before each field: building one (its CasADi rollout
+    and Jacobian) costs as much as a tenth of a field's run, and a reset one plans exactly
+    as a new one does (the test of that is below).
+    """
+    key = (sc.platform, sc.sim.T)
+    if key not in _SEQUENCERS:
+        _SEQUENCERS[key] = PredictiveSequencer(PredictiveParams(), sc.platform, sc.sim.T)
+    seq = _SEQUENCERS[key]
+    seq.reset()
+    return seq
+
+
+def run_field(sc, seed: int, seq: PredictiveSequencer | None = None
+              ) -> tuple[float, float, float]:
+    """(least clearance to a positive obstacle, progress toward the goal [m], final clearance).
+
+    ``seq``: the sequencer to drive (default: :func:`sequencer`'s, reset).
+    """
     full = sc.build_world()
     laser = Laser(sc.laser, full)
     world = full.visible_to_laser(sc.laser.height)  # only what the laser sees counts
     plant = Unicycle(sc.platform)
     T = sc.sim.T
     rng = np.random.default_rng(seed)
-    seq = PredictiveSequencer(PredictiveParams(), sc.platform, T)
+    seq = sequencer(sc) if seq is None else seq
     x = np.array(sc.start, dtype=float)
     vel = np.zeros(2)
     gx, gy = sc.goal[0], sc.goal[1]
@@ -65,3 +87,17 @@ def test_200_random_fields_straight_driver_zero_collisions():
     final = np.array([r[2] for r in results])
     moved_or_blocked = (progress >= 1.0) | (final <= 0.15)
     assert np.mean(moved_or_blocked) >= 0.95, np.flatnonzero(~moved_or_blocked).tolist()
+
+
+def test_a_reset_sequencer_drives_a_field_as_a_new_one():
+    """The shared sequencer of the 200 fields forgets everything between them: after a
+    field it holds no plan and no remembered point, and the next field runs on it as on a
+    new sequencer, to the bit. (Break: drop ``self.memory.reset()`` or ``self.plan = None``
+    from ``PredictiveSequencer.reset``, or the ``reset()`` in :func:`sequencer`.)"""
+    scenes = generate_scenes("field", 2, seed=14,
+                             params=FieldParams(driver="straight", length=(2.5, 3.5)))
+    run_field(scenes[0], 0)  # leaves a plan, a memory and statuses behind
+    seq = sequencer(scenes[1])
+    assert seq.plan is None and seq.memory.points.shape == (0, 2) and not seq.statuses
+    fresh = PredictiveSequencer(PredictiveParams(), scenes[1].platform, scenes[1].sim.T)
+    assert run_field(scenes[1], 1, seq) == run_field(scenes[1], 1, fresh)
