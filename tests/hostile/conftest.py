@@ -1,13 +1,16 @@
-"""Helpers of the hostile-input tests: the CLI in-process and in a bounded subprocess."""
+"""Helpers of the hostile-input tests: the CLI in-process, as it is or bounded in memory and
+time.
+
+(The real entry point in a process of its own, exit status and traceback included, is
+``tests/foundation/test_cli.py``'s and ``tests/safety/test_bad_input.py``'s; the tests here
+that need processes, two sweeps at once or a signal, start them.)"""
 
 from __future__ import annotations
 
 import contextlib
 import io
-import os
 import resource
-import subprocess
-import sys
+import signal
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -15,11 +18,11 @@ import pytest
 
 from mpcshare.cli import main
 
-#: Address-space limit of a bounded subprocess in [bytes]: far above a run's needs (~0.6 GB
-#: with numpy, scipy, casadi loaded), far below what an unbounded allocation asks for.
-SUBPROCESS_MEMORY = 3 << 30
-#: Time limit of a bounded subprocess in [s] (CPU seconds, and 4x that of wall time).
-SUBPROCESS_CPU_S = 60
+#: Address space a bounded call may take above what the process holds in [bytes]: far above
+#: a run's needs, far below what an unbounded allocation asks for.
+MEMORY_HEADROOM = 3 << 30
+#: Time limit of a bounded call in [s] (wall time: 10x and more a quiet machine's).
+TIME_LIMIT_S = 60
 
 
 @dataclass
@@ -47,25 +50,48 @@ def call(argv: list[str]) -> Outcome:
     return Outcome(rc, out.getvalue(), err.getvalue())
 
 
-def _limits() -> None:  # pragma: no cover - runs in the child
-    resource.setrlimit(resource.RLIMIT_AS, (SUBPROCESS_MEMORY, SUBPROCESS_MEMORY))
-    resource.setrlimit(resource.RLIMIT_CPU, (SUBPROCESS_CPU_S, SUBPROCESS_CPU_S))
+def _address_space() -> int:
+    """This process's address space in [bytes] (VmSize)."""
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmSize:"):
+                return int(line.split()[1]) * 1024
+    return 0
 
 
-def bounded(argv: list[str], cwd: Path | None = None, **env: str) -> Outcome:
-    """``python -m mpcshare ARGV`` in a subprocess with memory and time limits."""
-    e = {**os.environ, "MPLBACKEND": "Agg", **env}
-    p = subprocess.run([sys.executable, "-m", "mpcshare", *map(str, argv)], cwd=cwd,
-                       capture_output=True, text=True, timeout=4 * SUBPROCESS_CPU_S,
-                       preexec_fn=_limits, env=e)
-    return Outcome(p.returncode, p.stdout, p.stderr)
+def capped(argv: list[str], seconds: float = TIME_LIMIT_S) -> Outcome:
+    """``mpcshare ARGV`` in this process, bounded in memory and time.
+
+    An address-space limit of :data:`MEMORY_HEADROOM` above what this process holds (an
+    unbounded read or allocation fails with a MemoryError, which escapes ``main``: the test
+    fails) and an alarm after ``seconds`` (a hang raises TimeoutError). For the cases whose
+    contract is ``main``'s exit code and stderr: a subprocess would add only its second of
+    start-up.
+    """
+    def alarm(signum, frame):
+        raise TimeoutError(f"mpcshare {argv[:1]} still running after {seconds} s")
+
+    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+    limit = _address_space() + MEMORY_HEADROOM
+    if hard != resource.RLIM_INFINITY:
+        limit = min(limit, hard)
+    old = signal.signal(signal.SIGALRM, alarm)
+    resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        return call(argv)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+        resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
 
 
 class CLI:
-    """The CLI as the tests call it: in-process, or in a bounded subprocess."""
+    """The CLI as the tests call it: in-process, as it is (:func:`call`) or bounded
+    (:func:`capped`)."""
 
     call = staticmethod(call)
-    bounded = staticmethod(bounded)
+    capped = staticmethod(capped)
 
     @staticmethod
     def run(*argv: str | Path) -> Outcome:

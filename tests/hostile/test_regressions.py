@@ -2,8 +2,9 @@
 
 Each reproduces the defect as the issue describes it and checks the contract: exit 2 with one
 ``error: FILE: KEY: message`` line (or a documented outcome), nothing written that should not
-be, nothing lost. Cases that would exhaust memory or hang on a broken build run in a bounded
-subprocess (:func:`conftest.bounded`).
+be, nothing lost. Cases that would exhaust memory or hang on a broken build run bounded in
+memory and time (``cli.capped``, :func:`conftest.capped`); the ones that need processes (two
+sweeps at once, a dead claimant) start them.
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ def _spec(tmp_path: Path, text: str, name: str = "spec.toml") -> Path:
 ])
 def test_defect_02_laser_field_of_view_is_bounded_and_ordered(cli, tmp_path, override, key):
     sets = [a for o in override for a in ("--set", o)]
-    r = cli.bounded(["run", "paper-obstacles", *SHORT, *sets, "--out", tmp_path / "o"])
+    r = cli.capped(["run", "paper-obstacles", *SHORT, *sets, "--out", tmp_path / "o"])
     assert r.rc == 2, r.err
     assert r.error_line().startswith(f"error: --set: {key}: "), r.err
     assert not (tmp_path / "o").exists()
@@ -71,7 +72,7 @@ def test_defect_03_png_decompression_bomb_is_one_error_line(cli, tmp_path):
                                         "free_thresh: 0.196\nnegate: 0\n")
     sc = tmp_path / "sc.toml"
     sc.write_text(OBSTACLES + '\n[[obstacles]]\nid = "M"\ntype = "map"\nyaml = "bomb.yaml"\n')
-    r = cli.bounded(["run", sc, *SHORT, "--out", tmp_path / "o"])
+    r = cli.capped(["run", sc, *SHORT, "--out", tmp_path / "o"])
     assert r.rc == 2, r.err
     line = r.error_line()
     assert line.startswith(f"error: {tmp_path / 'bomb.yaml'}: image: "), line
@@ -94,7 +95,7 @@ def test_defect_04_sweep_size_is_counted_first_and_refused_above_the_limit(
 ):
     spec = _spec(tmp_path, 'scenario = "paper-doorway"\nmodes = ["human"]\n'
                  'trial = "mpcshare.sweep.testing:fake_trial"\n' + body)
-    r = cli.bounded(["sweep", spec, "--store", tmp_path / "s.sqlite", "--workers", "0"])
+    r = cli.capped(["sweep", spec, "--store", tmp_path / "s.sqlite", "--workers", "0"])
     assert r.rc == 2, r.err
     line = r.error_line()
     assert line.startswith(f"error: {spec}: {key}: "), line
@@ -439,7 +440,7 @@ def test_minor_exported_csv_follows_the_umask(cli, tmp_path):
 ], ids=["run 100000", "run 501", "drive 100000"])
 def test_defect_01_horizon_has_the_bound_of_sequencer_horizon(cli, tmp_path, argv):
     argv = [a.replace("{out}", str(tmp_path / "o")) for a in argv]
-    r = cli.bounded(argv, SDL_VIDEODRIVER="dummy")
+    r = cli.capped(argv)
     assert r.rc == 2, r.err
     assert r.error_line().startswith("error: argument: --horizon: "), r.err
     assert not (tmp_path / "o").exists()

@@ -3,8 +3,8 @@
 Each reproduces the defect as the issue describes it and checks the contract: exit 2 with one
 ``error: FILE: KEY: message`` line before any long work, or the documented outcome. Every test
 here failed on main before its fix (each docstring says how it failed there). Cases that
-could exhaust memory or hang on a broken build run in a bounded subprocess
-(:func:`conftest.bounded`).
+could exhaust memory or hang on a broken build run bounded in memory and time
+(``cli.capped``, :func:`conftest.capped`).
 """
 
 from __future__ import annotations
@@ -124,24 +124,10 @@ def _special(tmp_path: Path, kind: str) -> Path:
 _SOCKETS: list = []
 
 
-def _timed(argv: list, timeout: float = 60.0) -> tuple[int, str]:
-    """``mpcshare ARGV`` in a bounded subprocess; a hang is a failure, not a wait for ever."""
-    import resource
-    import subprocess
-
-    def _limits() -> None:  # as conftest.bounded: 3 GB of address space, 60 s of CPU
-        resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))
-        resource.setrlimit(resource.RLIMIT_CPU, (60, 60))
-
-    p = subprocess.run([sys.executable, "-m", "mpcshare", *map(str, argv)],
-                       capture_output=True, text=True, timeout=timeout, preexec_fn=_limits,
-                       env={**os.environ, "MPLBACKEND": "Agg"}, stdin=subprocess.DEVNULL)
-    return p.returncode, p.stderr
-
-
 def _guarded(argv: list, seconds: float = 30.0) -> tuple[int, str]:
     """``mpcshare ARGV`` in this process, a hang cut by an alarm: for FIFOs and sockets,
-    which cannot exhaust memory (a device can: those go through :func:`_timed`)."""
+    which cannot exhaust memory (a device can: those go through ``cli.capped``, which
+    bounds the memory too)."""
     import signal
 
     def alarm(signum, frame):
@@ -159,14 +145,20 @@ def _guarded(argv: list, seconds: float = 30.0) -> tuple[int, str]:
     return rc, err.getvalue()
 
 
-def _call_for(kind: str, argv: list) -> tuple[int, str]:
-    return _timed(argv) if kind == "device" else _guarded(argv)
+def _timed(cli, argv: list) -> tuple[int, str]:
+    """``mpcshare ARGV`` bounded in memory and time (``cli.capped``): (exit code, stderr)."""
+    r = cli.capped(argv)
+    return r.rc, r.err
+
+
+def _call_for(cli, kind: str, argv: list) -> tuple[int, str]:
+    return _timed(cli, argv) if kind == "device" else _guarded(argv)
 
 
 @pytest.mark.parametrize("kind, what", [("device", "a character device"),
                                         ("fifo", "a FIFO"), ("socket", "a socket")])
 @pytest.mark.parametrize("verb", ["run", "replay", "run-map", "sweep"])
-def test_defect_02_special_files_are_refused_unread(tmp_path, kind, what, verb):
+def test_defect_02_special_files_are_refused_unread(cli, tmp_path, kind, what, verb):
     """On main a FIFO blocked for ever (run, replay, a map's YAML, a sweep spec) and replay
     read /dev/zero without limit; now one line naming what the path is, at once."""
     bad = _special(tmp_path, kind)
@@ -179,7 +171,7 @@ def test_defect_02_special_files_are_refused_unread(tmp_path, kind, what, verb):
         sc.write_text('name = "m"\nstart = [0.0, 0.0, 0.0]\ngoal = [1.0, 0.0, 0.0]\n'
                       f'[[obstacles]]\nid = "m"\ntype = "map"\nyaml = "{bad}"\n')
         argv = ["run", sc, "--out", out]
-    rc, err = _call_for(kind, argv)
+    rc, err = _call_for(cli, kind, argv)
     assert rc == 2, err
     (line,) = err.splitlines()
     assert line.startswith("error: ") and f"is {what}" in line and "refused unread" in line, line
@@ -188,13 +180,13 @@ def test_defect_02_special_files_are_refused_unread(tmp_path, kind, what, verb):
 @pytest.mark.parametrize("kind, what", [("device", "a character device"),
                                         ("fifo", "a FIFO"), ("socket", "a socket")])
 @pytest.mark.parametrize("verb", ["assess", "map"])
-def test_defect_02_recordings_that_are_special_files_are_refused_unread(tmp_path, kind,
+def test_defect_02_recordings_that_are_special_files_are_refused_unread(cli, tmp_path, kind,
                                                                         what, verb):
     """On main ``assess``/``map`` read /dev/zero without limit (8-12 GB in 15 s) and a FIFO
     blocked for ever."""
     bad = _special(tmp_path, kind)
     out = tmp_path / ("o" if verb == "assess" else "m.yaml")
-    rc, err = _call_for(kind, [verb, bad, "--out", out])
+    rc, err = _call_for(cli, kind, [verb, bad, "--out", out])
     assert rc == 2, err
     (line,) = err.splitlines()
     assert line.startswith(f"error: {bad}: (file): is {what}"), line
@@ -219,13 +211,13 @@ def test_defect_02_a_ros2_bag_with_a_special_storage_file_is_refused(tmp_path):
 @pytest.mark.parametrize("name, size, gz", [("big.bag", 2 << 30, False),
                                              ("big.log", 256 << 20, False),
                                              ("big.log.gz", 64 << 20, True)])
-def test_defect_02_oversized_recordings_are_refused_by_their_size(tmp_path, name, size, gz):
+def test_defect_02_oversized_recordings_are_refused_by_their_size(cli, tmp_path, name, size, gz):
     """Sparse files one byte above their format's bound: refused by the size, unread."""
     big = tmp_path / name
     with open(big, "wb") as f:
         f.write(b"\x1f\x8b" if gz else b"#ROSBAG V2.0\n" if name.endswith(".bag") else b"F")
         f.truncate(size + 1)
-    rc, err = _timed(["assess", big, "--out", tmp_path / "o"])
+    rc, err = _timed(cli, ["assess", big, "--out", tmp_path / "o"])
     assert rc == 2, err
     (line,) = err.splitlines()
     assert line.startswith(f"error: {big}: (file): ") and "larger than" in line, line
@@ -252,7 +244,7 @@ def test_defect_02_a_gzip_bomb_is_refused_by_what_it_decompresses_to(tmp_path, m
 
 @pytest.mark.parametrize("verb, name, size", [
     ("run", "big.toml", 4 << 20), ("replay", "big.jsonl", 256 << 20)])
-def test_defect_02_oversized_inputs_are_refused_by_their_size(tmp_path, verb, name, size):
+def test_defect_02_oversized_inputs_are_refused_by_their_size(cli, tmp_path, verb, name, size):
     """A sparse file one byte above its format's bound (LIMITS) is refused unread: on main
     replay read the whole of any session file."""
     from mpcshare.inputs import LIMITS
@@ -261,7 +253,7 @@ def test_defect_02_oversized_inputs_are_refused_by_their_size(tmp_path, verb, na
     with open(big, "wb") as f:
         f.truncate(size + 1)
     assert size in LIMITS.values()
-    rc, err = _timed([verb, big, "--out", tmp_path / "o"])
+    rc, err = _timed(cli, [verb, big, "--out", tmp_path / "o"])
     assert rc == 2, err
     (line,) = err.splitlines()
     assert line.startswith(f"error: {big}: (file): ") and "larger than" in line, line
@@ -283,9 +275,9 @@ def test_defect_02_the_readme_states_every_bound():
 # -- 3. generate --count: bounded, checked before any work ---------------------------------------
 
 @pytest.mark.parametrize("count", ["100000000", "100000000000", "10001", "0"])
-def test_defect_03_generate_count_is_bounded_before_any_work(tmp_path, count):
+def test_defect_03_generate_count_is_bounded_before_any_work(cli, tmp_path, count):
     """On main 10^8 grew past 1.4 GB with no output, 10^11 ended in an OverflowError."""
-    rc, err = _timed(["generate", "field", "--count", count, "--out", tmp_path / "g"])
+    rc, err = _timed(cli, ["generate", "field", "--count", count, "--out", tmp_path / "g"])
     assert rc == 2, err
     (line,) = err.splitlines()
     assert line.startswith("error: argument: --count: must be in [1, 10000]"), line
