@@ -8,17 +8,23 @@ TEST_STAMP := $(VENV)/.installed-test
 
 .PHONY: figures studies test test-ros test-ros2 ros-deps bench lint clean
 
+# The venv's own pip (Python >= 3.11 brings one that installs editable from pyproject.toml).
+# One pip call per target (one resolution, one editable build: the test target installs the
+# package with its extras, so it stands for $(STAMP) too), and --no-compile: pip would
+# byte-compile every module of every package (scipy, dask, pygame...), where Python compiles
+# the ones that are imported, once, as they are.
+PIP_INSTALL := $(BIN)/python -m pip install --quiet --no-compile
+
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
 
 $(STAMP): pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e .
+	$(PIP_INSTALL) -e .
 	touch $@
 
-$(TEST_STAMP): pyproject.toml $(STAMP)
-	$(BIN)/python -m pip install --quiet -e ".[test,dask,drive,gymnasium]"
-	touch $@
+$(TEST_STAMP): pyproject.toml | $(BIN)/python
+	$(PIP_INSTALL) -e ".[test,dask,drive,gymnasium]"
+	touch $(STAMP) $@
 
 figures: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/mpcshare figures --out figures
