@@ -16,6 +16,14 @@ problem in stage-wise form, built once) beside IPOPT and sqpmethod, the open NLP
 ``predictive naive ...``
     The same steps' problems through ``casadi.Opti`` + IPOPT declared anew per call, as a
     new user would write it (a few calls: it takes about a second each).
+``predictive layer step ...`` and ``collaborative layer step ...``
+    One step of the whole layer behind the deliberative one (:class:`PredictiveLayer`:
+    the mediator along the predicted paths, the way out, the sequencer; and the
+    collaborative scheme's :class:`~mpcshare.collaborative.CollaborativeLayer`: the same
+    plus the person's side and the fan of directions swept for the ANM's way), timed in
+    the loop of a paper-obstacles collaborative run of each scheme (N = 25, the
+    default), every step.
+    ``python -m mpcshare.bench.predictive`` prints their ratio.
 ``predictive whole run ...``
     A whole paper-obstacles collaborative run of the predictive scheme against real time.
 
@@ -114,6 +122,40 @@ def _replay_times(seq, calls, repeat: int = 1) -> tuple[np.ndarray, int]:
     return np.asarray(ts, dtype=float) / 1000.0, fallbacks
 
 
+def layer_step_times(scheme: str, n_max: int = 400) -> tuple[np.ndarray, int]:
+    """(wall times in [us] of every layer step of a paper-obstacles run of ``scheme``, N)."""
+    from mpcshare.runspec import RunSpec
+
+    loop = RunSpec("paper-obstacles", "collaborative", 0, scheme=scheme).make_loop()
+    layer = loop.predictive
+    orig = layer.step
+    ts: list[int] = []
+
+    def timed(*args):
+        t0 = time.perf_counter_ns()
+        out = orig(*args)
+        ts.append(time.perf_counter_ns() - t0)
+        return out
+
+    layer.step = timed
+    loop.run(stop=lambda done: len(ts) >= n_max)
+    return np.asarray(ts, dtype=float) / 1000.0, loop.scenario.predictive.horizon
+
+
+def layer_rows(quick: bool) -> list[dict[str, Any]]:
+    """The rows ``predictive layer step`` and ``collaborative layer step`` (docstring)."""
+    rows = []
+    for scheme, what in (("predictive", "mediator + way out + sequencer"),
+                         ("collaborative", "person's side + direction fan + mediator + "
+                                           "way out + sequencer")):
+        ts, N = layer_step_times(scheme, 120 if quick else 400)
+        rows.append(row(f"{scheme} layer step: N={N}, {what}, paper-obstacles run, "
+                        f"{len(ts)} steps", float(np.median(ts)),
+                        float(np.percentile(ts, 99)), backend="sqp+daqp", M=N,
+                        constrained=True))
+    return rows
+
+
 def run(quick: bool) -> list[dict[str, Any]]:
     """The rows of the module docstring."""
     sc, calls = recorded_inputs(120 if quick else 400)
@@ -153,6 +195,7 @@ def run(quick: bool) -> list[dict[str, Any]]:
         rows.append(row(f"predictive step: N={N0}, K={K}, {label}, every 8th step, {fb} "
                         "fallbacks", float(np.median(ts)), float(np.percentile(ts, 99)),
                         backend=label.split(" ")[0], M=N0, constrained=True))
+    rows.extend(layer_rows(quick))
     # the naive baseline: the same problems, Opti + IPOPT rebuilt per call
     from mpcshare.sequencer.predictive.backends import make_solver
 
@@ -195,6 +238,10 @@ def main(argv: list[str]) -> int:
                 or r["name"].startswith("predictive step: N=25,"))
     naive = next(r for r in rows if r["name"].startswith("predictive naive"))
     print(f"naive / step median: {naive['median_us'] / step['median_us']:.0f}x")
+    layers = {r["name"].split(" ")[0]: r for r in rows if " layer step:" in r["name"]}
+    print("collaborative / predictive layer step: median "
+          f"{layers['collaborative']['median_us'] / layers['predictive']['median_us']:.2f}x, "
+          f"p99 {layers['collaborative']['p99_us'] / layers['predictive']['p99_us']:.2f}x")
     nlp = {r["backend"]: r for r in rows if "(nlpsol, built once)" in r["name"]}
     best = min(("ipopt", "sqpmethod+qrqp"), key=lambda b: nlp[b]["median_us"])
     print(f"fatrop / best open NLP solver ({best}) median: "
