@@ -21,6 +21,7 @@ segments), so ``auto`` uses ``dense`` only for one or two segments.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any, Literal
 
@@ -65,7 +66,20 @@ def lms200(**overrides: Any) -> LaserParams:
         "range_max": 8.191,
     }
     base.update(overrides)
-    return TypeAdapter(LaserParams).validate_python(base)
+    return laser_params(base)
+
+
+@functools.cache
+def _adapter() -> TypeAdapter[LaserParams]:
+    return TypeAdapter(LaserParams)
+
+
+def laser_params(values: dict[str, Any]) -> LaserParams:
+    """Validated :class:`LaserParams` from a dict.
+
+    One adapter, built once: a new one costs about 4 ms, far more than a validation.
+    """
+    return _adapter().validate_python(values)
 
 
 def beam_count(params: LaserParams) -> int:

@@ -46,8 +46,8 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-from pydantic import TypeAdapter
 
+from mpcshare.world.laser import laser_params
 from mpcshare.world.laser_model import apply_artefacts
 from mpcshare.world.params import LaserParams
 from mpcshare.world.recordings import Recording
@@ -109,17 +109,6 @@ class LaserFit:
             m, s = self.measured.get(stat, math.nan), self.simulated.get(stat, math.nan)
             out[stat] = s / m if _pos(m) and _finite(s) else math.nan
         return out
-
-
-_ADAPTER: TypeAdapter[LaserParams] | None = None
-
-
-def laser_params(values: dict[str, Any]) -> LaserParams:
-    """Validated :class:`LaserParams` from a dict (one adapter, built once: it costs ~1 s)."""
-    global _ADAPTER
-    if _ADAPTER is None:
-        _ADAPTER = TypeAdapter(LaserParams)
-    return _ADAPTER.validate_python(values)
 
 
 def _pos(v: Any) -> bool:
