@@ -10,7 +10,9 @@ belong, so they use this writer and :func:`value_paths` (one copy for ``tests/ho
 
 from __future__ import annotations
 
+import copy
 import datetime as dt
+import functools
 import tomllib
 from typing import Any
 
@@ -53,11 +55,34 @@ def to_toml(doc: dict[str, Any], unrepresentable: str | None = None) -> str:
         else:
             try:
                 text = toml_value(v)
-                tomllib.loads(f"v = {text}")
-            except (TypeError, tomllib.TOMLDecodeError):
+            except TypeError:
+                text = unrepresentable
+            if not _reads_back(text):
                 text = unrepresentable
         lines.append(f"{_package_value(str(k))} = {text}\n")
     return "".join(lines)
+
+
+@functools.lru_cache(maxsize=4096)
+def _reads_back(text: str) -> bool:
+    """Whether ``v = TEXT`` is TOML that ``tomllib`` reads (remembered: the fuzzers write the
+    same untouched tables back thousands of times)."""
+    try:
+        tomllib.loads(f"v = {text}")
+    except tomllib.TOMLDecodeError:
+        return False
+    return True
+
+
+@functools.cache
+def _parsed(text: str) -> dict[str, Any]:
+    return tomllib.loads(text)
+
+
+def parsed(text: str) -> dict[str, Any]:
+    """``tomllib.loads(text)``, a fresh copy each call (parsed once: the fuzzers edit the same
+    few documents thousands of times)."""
+    return copy.deepcopy(_parsed(text))
 
 
 def value_paths(node: Any, prefix: tuple = ()) -> list[tuple]:

@@ -32,7 +32,6 @@ import shutil
 import signal
 import sqlite3
 import subprocess
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -44,7 +43,7 @@ os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
 from _corrupt import corrupted  # noqa: E402  (tests/_corrupt.py)
-from _toml import to_toml, toml_value, value_paths  # noqa: E402  (tests/_toml.py)
+from _toml import parsed, to_toml, toml_value, value_paths  # noqa: E402  (tests/_toml.py)
 
 from mpcshare.cli import COMMANDS, build_parser, main  # noqa: E402
 from mpcshare.scenario import builtin_scenarios, override_keys  # noqa: E402
@@ -383,7 +382,7 @@ values = st.one_of(
 @st.composite
 def edited_toml(draw, text: str) -> str:
     """The document with one to three values replaced, deleted or added."""
-    doc = tomllib.loads(text)
+    doc = parsed(text)
     for _ in range(draw(st.integers(1, 3))):
         paths = value_paths(doc)
         op = draw(st.sampled_from(["replace", "replace", "delete", "add"]))

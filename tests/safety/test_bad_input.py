@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from _toml import to_toml, value_paths  # tests/_toml.py
+from _toml import parsed, to_toml, value_paths  # tests/_toml.py
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -325,7 +325,7 @@ def mutated_scenarios(draw) -> str:
     op = draw(st.sampled_from(["delete", "retype", "negate", "truncate"]))
     if op == "truncate":
         return text[: draw(st.integers(0, len(text)))]
-    doc = tomllib.loads(text)
+    doc = parsed(text)
     paths = value_paths(doc)
     if op == "negate":
         paths = [p for p in paths if isinstance(_parent(doc, p)[p[-1]], int | float)
