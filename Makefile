@@ -10,10 +10,12 @@ TEST_STAMP := $(VENV)/.installed-test
 
 # The venv's own pip (Python >= 3.11 brings one that installs editable from pyproject.toml).
 # One pip call per target (one resolution, one editable build: the test target installs the
-# package with its extras, so it stands for $(STAMP) too), and --no-compile: pip would
-# byte-compile every module of every package (scipy, dask, pygame...), where Python compiles
-# the ones that are imported, once, as they are.
-PIP_INSTALL := $(BIN)/python -m pip install --quiet --no-compile
+# package with its extras, so it stands for $(STAMP) too). pip byte-compiles what it
+# installs, and must: where PYTHONDONTWRITEBYTECODE is set (as on the test machine), Python
+# never writes a .pyc itself, and every process (each test worker, each subprocess a test
+# starts) would compile numpy, scipy, casadi... from source again (`mpcshare --help`: 1.30 s
+# of CPU without them, 0.66 s with).
+PIP_INSTALL := $(BIN)/python -m pip install --quiet
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
