@@ -19,7 +19,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     g.add_argument("--keyboard", action="store_true", help="drive with the arrow keys")
     sp.add_argument("--record", default=None, metavar="FILE",
                     help="write the session as JSON Lines to FILE (default: none)")
-    sp.add_argument("--steps", type=int, default=None, help=argparse.SUPPRESS)
+    sp.add_argument("--steps", type=int, default=None, help=argparse.SUPPRESS)  # unpaced
     return sp
 
 
@@ -55,8 +55,10 @@ def handle(args: argparse.Namespace) -> int:
         check_writable(args.record)
     sc = spec.load()  # bad scenario or arguments: an error before any device is opened
     source = _pick_source(args, deadzone=sc.human.deadzone)
+    # --steps (hidden: the tests' N steps and done) runs unpaced, as fast as it computes: the
+    # pace (one step per T) is for a person at the stick, and is tested on drive_session.
     out = drive_session(spec, source, steps=steps, record=args.record, window=True,
-                        realtime=True, hold=steps is None)
+                        realtime=steps is None, hold=steps is None)
     s = out.summary
     rt = out.realtime()
     pace = (f"; real time: mean period {1e3 * rt['mean_period_s']:.1f} ms for T = "
