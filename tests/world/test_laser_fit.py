@@ -9,12 +9,11 @@ recovers every parameter within the bounds of :data:`BOUNDS` (relative, or exact
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
+from mpcshare.cli import main
 from mpcshare.errors import InputError
 from mpcshare.laser_preset import preset_names, read_preset
 from mpcshare.scenario import load_scenario
@@ -30,6 +29,14 @@ TRUE = {"quantum": 0.01, "noise_std": 0.012, "tail_fraction": 0.03, "tail_std": 
 #: three per cent of a thousand static changes, hence the wider bounds for those.
 BOUNDS = {"noise_std": 0.15, "nan_fraction": 0.2, "dropout": 0.4, "dropout_burst": 0.4,
           "mixed_pixel": 0.35, "tail_fraction": 0.6, "time_jitter": 0.3}
+
+
+def _laser_fit(capsys, *args) -> tuple[int, str]:
+    """``mpcshare laser fit ARGS`` in this process: (exit code, stderr). An exception that
+    escapes ``main`` (a traceback at the command line) fails the test."""
+    capsys.readouterr()
+    rc = main(["laser", "fit", *map(str, args)])
+    return rc, capsys.readouterr().err
 
 
 def _room() -> list:
@@ -100,12 +107,11 @@ def test_the_fitted_model_reproduces_the_recordings_statistics(fitted):
         assert 1 / 1.5 <= ratio <= 1.5, (stat, ratio)
 
 
-def test_laser_fit_writes_a_preset_a_scenario_uses(fitted, tmp_path):
+def test_laser_fit_writes_a_preset_a_scenario_uses(fitted, tmp_path, capsys):
     bag, fit = fitted
     out = tmp_path / "chair.toml"
-    run = subprocess.run([sys.executable, "-m", "mpcshare", "laser", "fit", str(bag), "--out",
-                          str(out), "--max-scans", "400"], capture_output=True, text=True)
-    assert run.returncode == 0, run.stderr
+    rc, err = _laser_fit(capsys, bag, "--out", out, "--max-scans", "400")
+    assert rc == 0, err
     sc = load_scenario("paper-doorway", [f"laser.preset={out}", "laser.noise_std=0.02"])
     assert sc.laser.quantum == pytest.approx(0.01) and sc.laser.beams == 361
     assert sc.laser.noise_std == 0.02  # the scenario's own key over the preset's
@@ -113,13 +119,12 @@ def test_laser_fit_writes_a_preset_a_scenario_uses(fitted, tmp_path):
     assert "ratio" in out.read_text()
 
 
-def test_bad_output_is_one_error_line_and_no_file(fitted, tmp_path):
+def test_bad_output_is_one_error_line_and_no_file(fitted, tmp_path, capsys):
     bag, _ = fitted
     for target in (tmp_path / "x.yaml", tmp_path / "missing" / "x.toml"):
-        run = subprocess.run([sys.executable, "-m", "mpcshare", "laser", "fit", str(bag),
-                              "--out", str(target)], capture_output=True, text=True)
-        assert run.returncode == 2 and run.stderr.count("\n") == 1
-        assert run.stderr.startswith("error: ") and not target.exists()
+        rc, err = _laser_fit(capsys, bag, "--out", target)
+        assert rc == 2 and err.count("\n") == 1
+        assert err.startswith("error: ") and not target.exists()
 
 
 @pytest.mark.parametrize("name", preset_names())
@@ -151,7 +156,7 @@ def test_bad_presets_are_input_errors_naming_the_key(tmp_path):
     assert "beams" in e.value.key
 
 
-def test_recordings_no_model_takes_are_one_error_line(tmp_path):
+def test_recordings_no_model_takes_are_one_error_line(tmp_path, capsys):
     """Beams 0.03 deg apart (below the model's 1e-3 rad) and ranges that never change:
     one error line and exit 2, or a fit with no noise; never a traceback."""
     from mpcshare.world.scan import LaserScan
@@ -161,9 +166,7 @@ def test_recordings_no_model_takes_are_one_error_line(tmp_path):
                            time=0.1 * k) for k in range(5)]
         return write_bag(tmp_path / name, scans, np.zeros((5, 3)))
 
-    run = subprocess.run([sys.executable, "-m", "mpcshare", "laser", "fit",
-                          str(bag(0.0005, "fine.bag")), "--out", str(tmp_path / "a.toml")],
-                         capture_output=True, text=True)
-    assert run.returncode == 2 and run.stderr.count("\n") == 1, run.stderr
+    rc, err = _laser_fit(capsys, bag(0.0005, "fine.bag"), "--out", tmp_path / "a.toml")
+    assert rc == 2 and err.count("\n") == 1, err
     fit = fit_laser(read_recording(bag(0.01, "still.bag")))
     assert fit.values["noise_std"] == 0.0 and fit.values["beams"] == 100
