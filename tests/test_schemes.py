@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import json
 import math
 import subprocess
-import sys
 import tomllib
 
 import pytest
 
+from mpcshare.cli import main
 from mpcshare.errors import InputError
 from mpcshare.loop import Loop
 from mpcshare.predictive import PredictiveLayer
@@ -93,8 +95,13 @@ def test_collaborative_mode_steps_the_schemes_layers_and_the_agents_alone_do_not
 
 
 def cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "mpcshare", *args], capture_output=True,
-                          text=True, timeout=600)
+    """``mpcshare ARGS`` in this process (``main``), as a finished process: exit code and
+    output. (An exception escaping ``main``, a traceback at the command line, fails the
+    test; the entry point as a process is tests/foundation/test_cli.py's.)"""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(list(args))
+    return subprocess.CompletedProcess(list(args), rc, out.getvalue(), err.getvalue())
 
 
 def test_cli_lists_schemes_and_rejects_an_unknown_one():
