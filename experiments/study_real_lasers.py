@@ -178,6 +178,78 @@ def tables(rows: list[dict[str, Any]]) -> str:
     return "\n".join(text)
 
 
+def targets(rows: list[dict[str, Any]]) -> str:
+    """The issue's targets per cell and memories' variant, for each preset against ideal.
+
+    0 collisions with what the laser sees on the preset; its freezes at most 1 percentage
+    point above the ideal laser's in the same cell (with 8-12 trials a cell, one freeze is
+    8-12 points: "met" means no more freezes than on the ideal laser).
+    """
+    passable = {r["cell"]: r["termination"] == "goal" for r in rows if r["study"] == "passable"}
+    cells: dict[tuple[str, str, str], dict[str, list[dict[str, Any]]]] = {}
+    for r in rows:
+        if r["study"] != "passable":
+            key = (r["study"], r["cell"], r.get("variant", "no support"))
+            cells.setdefault(key, {}).setdefault(r["laser"] or "ideal", []).append(r)
+
+    def freezes(rs: list[dict[str, Any]]) -> int:
+        return sum(r["termination"] == "timeout" and (
+            r["study"] != "schemes" or passable.get(Path(r["scenario"]).stem, False))
+            for r in rs)
+
+    out = []
+    for (study, cell, variant), by in sorted(cells.items()):
+        ideal = by.get("ideal", [])
+        for laser in PRESETS:
+            rs = by.get(laser, [])
+            if not rs or not ideal:
+                continue
+            seen = sum(1 for r in rs if r["seen"])
+            f, f0 = freezes(rs) / len(rs), freezes(ideal) / len(ideal)
+            out.append({"study": study, "cell": cell, "memories": variant, "laser": laser,
+                        "laser-seen collisions": f"{seen}/{len(rs)}",
+                        "0 collisions": "met" if seen == 0 else "NOT met",
+                        "freezes: preset / ideal": f"{freezes(rs)}/{len(rs)} / "
+                                                  f"{freezes(ideal)}/{len(ideal)}",
+                        "freezes <= ideal + 1 pp": "met" if f <= f0 + 0.01 else "NOT met"})
+    return ("## Targets, each preset against the ideal laser\n\n" + dict_table(out) + "\n"
+            if out else "")
+
+
+def failures(rows: list[dict[str, Any]]) -> str:
+    """Every run that did not reach the goal, by cell, with the command that reruns it.
+
+    A safe stop after an injected fault is the intended end: not listed.
+    """
+    passable = {r["cell"]: r["termination"] == "goal" for r in rows if r["study"] == "passable"}
+    cells: dict[tuple[str, str, str, str], list[str]] = {}
+    for r in rows:
+        if r["study"] == "passable" or r["termination"] in ("goal", "stopped"):
+            continue
+        name = Path(r["scenario"]).stem
+        where = name if r["study"] != "schemes" else (
+            f"{name}{'' if passable.get(name, False) else ' (not passable)'}")
+        faults = [o for o in r["overrides"] if o.startswith("faults=")]
+        what = f"{where}{' ' + faults[0][7:] if faults else ''} seed {r['seed']}: " \
+               f"{r['termination']}{' ' + r['hit'] if r['hit'] else ''}"
+        cells.setdefault((r["study"], r["cell"], r.get("variant", "no support"),
+                          r["laser"] or "ideal"), []).append(what)
+    out = ["## Runs that did not reach the goal\n",
+           "A safe stop after an injected fault is the intended end and is not listed. Rerun "
+           "one: <code>mpcshare run SCENARIO --seed SEED --scheme SCHEME --set "
+           "laser.preset=LASER [the cell's overrides] [the memories' keys] --out DIR</code>, "
+           "SCENARIO a built-in name or <code>runs/scenes/real_lasers/NAME.toml</code> "
+           "(written again by this script); the memories' keys are "
+           + "; ".join(f"{v}: <code>{' '.join('--set ' + k for k in keys) or '(none)'}</code>"
+                       for v, keys in VARIANTS.items()) + ".\n"]
+    for (study, cell, variant, laser), what in sorted(cells.items()):
+        scheme = "paper" if study == "faults" else "predictive" if study == "predictive" \
+            else cell
+        out.append(f"- {study}, {cell}, `{scheme}`, {variant}, {laser} ({len(what)}): "
+                   + "; ".join(what) + ".")
+    return "\n".join(out) + "\n"
+
+
 def main(out_dir: str | Path = "figures", quick: bool = False, workers: int = 1,
          variants: tuple[str, ...] = tuple(VARIANTS),
          studies: tuple[str, ...] = ("predictive", "schemes", "faults"),
@@ -208,27 +280,37 @@ def main(out_dir: str | Path = "figures", quick: bool = False, workers: int = 1,
     from mpcshare.atomic import atomic_write_text
 
     t0 = time.perf_counter()
+    write_report(path, rows, len(rows), 0, 0.0, workers)
     with ProcessPoolExecutor(workers) as pool:
         futures = [(pool.submit(run_one, j, laser, v), _key(j, laser, v)) for j, laser, v in todo]
         for i, (f, key) in enumerate(futures):
             rows.append({**f.result(), "key": key})
             atomic_write_text(store, json.dumps(rows) + "\n")
             span = time.perf_counter() - t0
-            head = ["# The studies on fitted real lasers beside the ideal one (issue 22)\n",
-                    "`nice -n 10 .venv/bin/python experiments/study_real_lasers.py figures` "
-                    f"({len(rows)} of {len(rows) - i - 1 + len(todo)} runs done, this session "
-                    f"{i + 1} in {span / 60:.1f} min on {workers} worker(s), the machine "
-                    f"shared). Lasers: ideal (the LMS200 of every study so far) and the "
-                    f"presets {', '.join(PRESETS)}. Freeze: a timeout "
-                    "(schemes: a timeout where the person alone reaches the goal in their own "
-                    "world); a safe stop after an injected fault is not one. Memories: the "
-                    "support rule off (as every study before), 3 cm, or robust (3 cm, lone "
-                    "returns dropped from the check, a return kept beside the footprint "
-                    "forgotten once the beams read past it). The rows of the first two were "
-                    "run before the predictive memory stopped taking in the supervisor's "
-                    "blocked scan (issue 22's second session); the robust rows after it.\n"]
-            atomic_write_text(path, "\n".join(head) + "\n" + tables(rows) + "\n")
+            write_report(path, rows, len(rows) - i - 1 + len(todo), i + 1, span, workers)
             print(f"{i + 1}/{len(todo)} {key[:70]} {span:.0f} s", flush=True)
+
+
+def write_report(path: Path, rows: list[dict[str, Any]], total: int, done: int, span: float,
+                 workers: int) -> None:
+    """``studies/real_lasers.md``: the head, the tables, the runs that failed."""
+    from mpcshare.atomic import atomic_write_text
+
+    head = ["# The studies on fitted real lasers beside the ideal one (issue 22)\n",
+            "`nice -n 10 .venv/bin/python experiments/study_real_lasers.py figures` "
+            f"({len(rows)} of {total} runs done, this session "
+            f"{done} in {span / 60:.1f} min on {workers} worker(s), the machine "
+            f"shared). Lasers: ideal (the LMS200 of every study so far) and the "
+            f"presets {', '.join(PRESETS)}. Freeze: a timeout "
+            "(schemes: a timeout where the person alone reaches the goal in their own "
+            "world); a safe stop after an injected fault is not one. Memories: the "
+            "support rule off (as every study before), 3 cm, or robust (3 cm, lone "
+            "returns dropped from the check, a return kept beside the footprint "
+            "forgotten once the beams read past it). The rows of the first two were "
+            "run before the predictive memory stopped taking in the supervisor's "
+            "blocked scan (issue 22's second session); the robust rows after it.\n"]
+    atomic_write_text(path, "\n".join(head) + "\n" + targets(rows) + "\n" + tables(rows)
+                      + "\n" + failures(rows))
 
 
 if __name__ == "__main__":
