@@ -15,12 +15,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from _memory import MEMORY_HEADROOM, address_space  # tests/_memory.py
 
 from mpcshare.cli import main
 
-#: Address space a bounded call may take above what the process holds in [bytes]: far above
-#: a run's needs, far below what an unbounded allocation asks for.
-MEMORY_HEADROOM = 3 << 30
 #: Time limit of a bounded call in [s] (wall time: 10x and more a quiet machine's).
 TIME_LIMIT_S = 60
 
@@ -50,15 +48,6 @@ def call(argv: list[str]) -> Outcome:
     return Outcome(rc, out.getvalue(), err.getvalue())
 
 
-def _address_space() -> int:
-    """This process's address space in [bytes] (VmSize)."""
-    with open("/proc/self/status") as f:
-        for line in f:
-            if line.startswith("VmSize:"):
-                return int(line.split()[1]) * 1024
-    return 0
-
-
 def capped(argv: list[str], seconds: float = TIME_LIMIT_S) -> Outcome:
     """``mpcshare ARGV`` in this process, bounded in memory and time.
 
@@ -72,7 +61,7 @@ def capped(argv: list[str], seconds: float = TIME_LIMIT_S) -> Outcome:
         raise TimeoutError(f"mpcshare {argv[:1]} still running after {seconds} s")
 
     soft, hard = resource.getrlimit(resource.RLIMIT_AS)
-    limit = _address_space() + MEMORY_HEADROOM
+    limit = address_space() + MEMORY_HEADROOM
     if hard != resource.RLIM_INFINITY:
         limit = min(limit, hard)
     old = signal.signal(signal.SIGALRM, alarm)

@@ -43,6 +43,7 @@ os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
 from _corrupt import corrupted  # noqa: E402  (tests/_corrupt.py)
+from _memory import MEMORY_HEADROOM, address_space  # noqa: E402  (tests/_memory.py)
 from _toml import parsed, to_toml, toml_value, value_paths  # noqa: E402  (tests/_toml.py)
 
 from mpcshare.cli import COMMANDS, build_parser, main  # noqa: E402
@@ -50,7 +51,6 @@ from mpcshare.scenario import builtin_scenarios, override_keys  # noqa: E402
 
 MIN_CASES = 2000
 CASE_BUDGET_S = 60.0
-MEMORY_HEADROOM = 3 << 30
 CASES: dict[str, int] = {}
 
 FUZZ = settings(deadline=None, database=None, derandomize=True,
@@ -404,19 +404,11 @@ def edited_toml(draw, text: str) -> str:
 
 # -- memory bound for the in-process cases ---------------------------------------------------
 
-def _address_space() -> int:
-    with open("/proc/self/status") as f:
-        for line in f:
-            if line.startswith("VmSize:"):
-                return int(line.split()[1]) * 1024
-    return 0
-
-
 @pytest.fixture(scope="module", autouse=True)
 def memory_bound():
     """An address-space limit while the harness runs: a runaway allocation fails fast."""
     soft, hard = resource.getrlimit(resource.RLIMIT_AS)
-    limit = _address_space() + MEMORY_HEADROOM
+    limit = address_space() + MEMORY_HEADROOM
     if hard != resource.RLIM_INFINITY:
         limit = min(limit, hard)
     resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
