@@ -42,7 +42,7 @@ from mpcshare.atomic import atomic_write_text
 from mpcshare.execution.params import PlatformParams
 from mpcshare.scenario import builtin_scenarios
 from mpcshare.sweep.buildings import building_doc, group_stats, place_pair, run_building_trial
-from mpcshare.sweep.study import md_table, realdata_present
+from mpcshare.sweep.study import md_table, realdata_present, revisions_text, study_options
 from mpcshare.world.gridroute import GridPlanner, GridRouteParams, route_length, sample_pairs
 from mpcshare.world.mapping import MapParams, build_map
 from mpcshare.world.maps import load_map, save_map
@@ -292,8 +292,6 @@ def main(out_dir: str | Path = "figures", quick: bool = False, run: bool = True,
     route_m = [j["route_m"] for j in jobs if j["group"] == "human alone"]
     text = fragment(rows, groups, stats, n, len(results), elapsed, route_m, quick)
     text += hazard_section(results, len(jobs), quick) + failures_section(results, jobs, scenes)
-    from mpcshare.sweep.study import revisions_text
-
     text += ("\nCode revisions of the results (git_rev): "
              + revisions_text(results, lambda r: r["group"]) + ".\n")
     atomic_write_text(out / f"{NAME}.md", text)
@@ -401,10 +399,4 @@ def hazard_section(results: list[dict[str, Any]], planned: int, quick: bool) -> 
 
 
 if __name__ == "__main__":
-    args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    main(args[0] if args else "figures", quick="--quick" in sys.argv,
-         run="--report" not in sys.argv,
-         workers=next((int(a.split("=")[1]) for a in sys.argv if a.startswith("--workers=")),
-                      WORKERS),
-         only=next((tuple(a.split("=", 1)[1].split(",")) for a in sys.argv
-                    if a.startswith("--schemes=")), None))
+    main(**study_options(sys.argv[1:], WORKERS))

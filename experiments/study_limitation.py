@@ -34,7 +34,7 @@ from mpcshare.scenario import load_scenario, read_toml, scenario_to_toml
 from mpcshare.schemes import DEFAULT, scheme_names
 from mpcshare.sweep import spec_from_dict
 from mpcshare.sweep.scenes import run_sweeps
-from mpcshare.sweep.study import revisions_text, store_timing, timing_text
+from mpcshare.sweep.study import revisions_text, store_timing, study_options, timing_text
 from mpcshare.sweep.two_perception import paired_falls
 from mpcshare.toml_writer import toml_value
 
@@ -198,10 +198,4 @@ def failed_draws(series: dict[str, list[dict[str, Any]]]) -> str:
 
 
 if __name__ == "__main__":
-    args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    workers = next((int(a.split("=")[1]) for a in sys.argv if a.startswith("--workers=")),
-                   WORKERS)
-    only = next((tuple(a.split("=", 1)[1].split(",")) for a in sys.argv
-                 if a.startswith("--schemes=")), None)
-    main(args[0] if args else "figures", quick="--quick" in sys.argv, workers=workers,
-         run="--report" not in sys.argv, only=only)
+    main(**study_options(sys.argv[1:], WORKERS))

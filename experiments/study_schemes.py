@@ -44,7 +44,13 @@ from mpcshare.generate import CorridorParams, FieldParams, SceneParams
 from mpcshare.scenario import Scenario
 from mpcshare.sweep.cells import scheme_cell
 from mpcshare.sweep.scenes import SceneFile, run_sweeps, scene_sweep, write_scenes
-from mpcshare.sweep.study import md_table, revisions_text, store_timing, timing_text
+from mpcshare.sweep.study import (
+    md_table,
+    revisions_text,
+    store_timing,
+    study_options,
+    timing_text,
+)
 
 NAME = "schemes"
 HERE = Path(__file__).resolve().parent
@@ -371,11 +377,4 @@ def targets(cells: dict, trials: dict, schemes: tuple[str, ...]) -> str:
 
 
 if __name__ == "__main__":
-    argv = sys.argv[1:]
-    pos = [a for a in argv if not a.startswith("--")]
-    main(pos[0] if pos else "figures", quick="--quick" in argv,
-         workers=next((int(a.split("=")[1]) for a in argv if a.startswith("--workers=")),
-                      WORKERS),
-         run="--report" not in argv,
-         only=next((tuple(a.split("=", 1)[1].split(",")) for a in argv
-                    if a.startswith("--schemes=")), None))
+    main(**study_options(sys.argv[1:], WORKERS))

@@ -36,8 +36,8 @@ from mpcshare.sweep.trialfn import trial_fn_name
 
 __all__ = [
     "Study", "by_trial", "fmt_value", "from_json", "group_rows", "md_table", "narrow",
-    "realdata_present", "revisions_text", "run_study_sweep", "store_timing", "timing_text",
-    "wilson_interval",
+    "realdata_present", "revisions_text", "run_study_sweep", "store_timing", "study_options",
+    "timing_text", "wilson_interval",
 ]
 
 
@@ -124,6 +124,25 @@ class Study:
 
         atomic_write_text(self.md, text)
         return self.md
+
+
+def study_options(argv: Sequence[str], workers: int) -> dict[str, Any]:
+    """A sweep study's command line as ``main``'s keywords (the scripts' shared options).
+
+    ``[OUT_DIR] [--quick] [--report] [--workers=N] [--schemes=A,B]``: ``out_dir`` (default
+    ``figures``), ``quick``, ``run`` (False with ``--report``), ``workers`` (default
+    ``workers``) and ``only`` (the schemes named, or None for all).
+    """
+    args = [a for a in argv if not a.startswith("--")]
+    return {
+        "out_dir": args[0] if args else "figures",
+        "quick": "--quick" in argv,
+        "run": "--report" not in argv,
+        "workers": next((int(a.split("=")[1]) for a in argv if a.startswith("--workers=")),
+                        workers),
+        "only": next((tuple(a.split("=", 1)[1].split(",")) for a in argv
+                      if a.startswith("--schemes=")), None),
+    }
 
 
 def realdata_present(study: str, folder: Path, what: str) -> bool:
